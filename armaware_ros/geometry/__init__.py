@@ -1,0 +1,1 @@
+"""Pose representations shared by the model, the constraints and the ROS layer."""
