@@ -1,0 +1,36 @@
+"""The pipeline's answer: ranked grasps as batched numpy arrays (no ROS types)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class RankedGrasps:
+    """B grasps, best first. Poses are in the arm's base frame."""
+
+    wrist_poses: np.ndarray      # (B, 4, 4) pose of the hand's base frame
+    hand_joints: np.ndarray      # (B, H) rad
+    arm_joints: np.ndarray       # (B, A) rad, the chosen IK configuration q*
+    scores: np.ndarray           # (B,) evaluator success probability
+    min_clearance: np.ndarray    # (B,) m, signed
+    reach_error_m: np.ndarray    # (B,)
+    reach_error_rad: np.ndarray  # (B,)
+    joint_distance: np.ndarray   # (B,) 0.5 * ||q* - q_ref||^2
+    feasible: np.ndarray         # (B,) bool
+    ik_branch: np.ndarray        # (B,) int
+    hand_joint_names: list[str]
+    arm_joint_names: list[str]
+    candidates: int = 0          # candidates sampled before ranking
+
+    def __len__(self) -> int:
+        return int(self.wrist_poses.shape[0])
+
+    def __post_init__(self) -> None:
+        n = self.wrist_poses.shape[0]
+        for name in ("hand_joints", "arm_joints", "scores", "min_clearance", "reach_error_m", "reach_error_rad",
+                     "joint_distance", "feasible", "ik_branch"):
+            if getattr(self, name).shape[0] != n:
+                raise ValueError(f"RankedGrasps.{name} has {getattr(self, name).shape[0]} rows, expected {n}")
