@@ -12,7 +12,7 @@ setup:
 	@tools/setup_env.sh
 
 lint: setup
-	$(VENV)/bin/ruff check armaware_ros test bench tools
+	$(VENV)/bin/ruff check $(wildcard armaware_ros test bench tools)
 
 test: setup lint
 	$(PY) -m pytest test -q -p no:cacheprovider --timeout=600 -W ignore::DeprecationWarning

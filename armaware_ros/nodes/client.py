@@ -11,9 +11,9 @@ import sys
 
 import numpy as np
 import rclpy
+from armaware_interfaces.srv import GenerateGrasps
 from rclpy.node import Node
 
-from armaware_interfaces.srv import GenerateGrasps
 from armaware_ros.cloud_files import load_cloud_file
 from armaware_ros.ros.pointcloud2 import create_cloud_xyz
 

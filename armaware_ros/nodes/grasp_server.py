@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import rclpy
+from armaware_interfaces.srv import GenerateGrasps
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -14,7 +15,6 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, PointCloud2
 
-from armaware_interfaces.srv import GenerateGrasps
 from armaware_ros.cloud_checks import CloudError, check_object_cloud
 from armaware_ros.ros.conversions import MessageValueError, transform_to_matrix
 from armaware_ros.ros.pointcloud2 import PointCloudError, read_xyz

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from armaware_interfaces.msg import Grasp
+
 from armaware_ros.grasp_result import RankedGrasps
 from armaware_ros.ros.conversions import matrix_to_pose
 
