@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Obstacle.msg"
   "srv/GenerateGrasps.srv"
   "srv/ExecuteGrasp.srv"
+  "srv/ResetSimulation.srv"
   DEPENDENCIES std_msgs geometry_msgs sensor_msgs shape_msgs
 )
 
