@@ -169,6 +169,7 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
     run_dir = Path(cfg.run_dir)
     ckpt_path = run_dir / "checkpoint.pt"
     step, history, elapsed = 0, [], 0.0
+    running: dict[str, float] = {}  # exponential moving averages of the losses, for the progress bar
     if resume and ckpt_path.is_file():
         ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         model.load_state_dict(ckpt["model"])
@@ -177,6 +178,7 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
         gen.set_state(ckpt["generator"])
         torch.set_rng_state(ckpt["torch_rng"])
         step, history, elapsed = ckpt["step"], ckpt["history"], ckpt.get("elapsed_s", 0.0)
+        running = ckpt.get("running", {})
         print(f"resumed from {ckpt_path} at step {step}", file=sys.stderr)
     elif resume:
         print(f"no checkpoint at {ckpt_path}; starting from scratch", file=sys.stderr)
@@ -187,14 +189,13 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
         torch.save({
             "step": step, "model": model.state_dict(), "ema": ema.state_dict(), "optimizer": opt.state_dict(),
             "generator": gen.get_state(), "torch_rng": torch.get_rng_state(), "history": history,
-            "elapsed_s": elapsed, "config": cfg.__dict__,
+            "elapsed_s": elapsed, "running": running, "config": cfg.__dict__,
         }, tmp)
         tmp.replace(ckpt_path)
 
     model.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="train grasp model", disable=not progress, dynamic_ncols=True)
     start = time.perf_counter() - elapsed
-    running: dict[str, float] = {}
     while step < cfg.steps:
         for group in opt.param_groups:
             group["lr"] = lr_at(step, cfg)
@@ -224,9 +225,9 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
 
     final_val = validate(ema, val, scheduler, cfg) if val is not None else None
     metadata = {
-        "dataset_version": manifest.get("version"),
+        "dataset_version": manifest.version,
         "dataset_root": cfg.data_root,
-        "hand": manifest.get("hand", model_cfg.hand),
+        "hand": manifest.hand,
         "training_command": command or "python -m armaware_ros.model.train " + shlex.join(sys.argv[1:]),
         "steps": step,
         "train_objects": len(fit.object_ids),

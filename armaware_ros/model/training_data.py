@@ -56,6 +56,23 @@ def yaw_matrices(angles: torch.Tensor) -> torch.Tensor:
     return R
 
 
+def render_clouds(manifest, object_ids: list[str], views: int, points: int, seed: int) -> dict[str, np.ndarray]:
+    """Partial clouds of a few objects only, rendered with the dataset's depth camera and the
+    same per-object random stream as `dataset.partial_clouds` (which renders a whole split):
+    used for small subsets such as the tiny test run."""
+    from armaware_ros.data import dataset
+    from armaware_ros.sim.depth_camera import DepthCamera
+
+    camera = DepthCamera()
+    wanted = set(object_ids)
+    out = {}
+    for k, entry in enumerate(manifest.objects):
+        if entry.id in wanted:
+            rng = np.random.default_rng([seed, k])
+            out[entry.id] = camera.random_views(dataset.object_mesh(entry), rng, views, points)
+    return out
+
+
 class GraspTrainingData:
     """Clouds and grasps of one split, held in memory as tensors."""
 
@@ -101,20 +118,21 @@ class GraspTrainingData:
 
         manifest = dataset.load_manifest(root)
         grasps = dataset.load_grasps(root, split)
-        split_objects = [o["id"] for o in manifest["objects"] if o["split"] == split]
-        all_ids = [o["id"] for o in manifest["objects"]]
-        clouds_by_id = dataset.partial_clouds(root, split, views=views, points=cloud_points, seed=seed)
-        obj_index = np.asarray(grasps["object_index"], dtype=np.int64)
-        keep_ids = [i for i in split_objects if i in clouds_by_id]
+        all_ids = [o.id for o in manifest.objects]
+        obj_index = np.asarray(grasps.object_index, dtype=np.int64)
+        present = {all_ids[k] for k in np.unique(obj_index)}  # objects with grasps in this split
+        keep_ids = [o.id for o in manifest.split(split) if o.id in present]
         if object_ids is not None:
-            keep_ids = [i for i in keep_ids if i in set(object_ids)]
-        # only objects that have grasps in this split
-        present = {all_ids[k] for k in np.unique(obj_index)}
-        keep_ids = [i for i in keep_ids if i in present]
+            wanted = set(object_ids)
+            keep_ids = [i for i in keep_ids if i in wanted]
         if max_objects is not None:
             keep_ids = keep_ids[:max_objects]
         if not keep_ids:
-            raise ValueError(f"split '{split}' of {root} has no object with both clouds and grasps")
+            raise ValueError(f"split '{split}' of {root} has no object with grasps (of those asked for)")
+        if len(keep_ids) == len(manifest.split(split)):
+            clouds_by_id = dataset.partial_clouds(root, split, views=views, points=cloud_points, seed=seed)
+        else:
+            clouds_by_id = render_clouds(manifest, keep_ids, views, cloud_points, seed)
         remap = np.full(len(all_ids), -1, dtype=np.int64)
         for new, oid in enumerate(keep_ids):
             remap[all_ids.index(oid)] = new
@@ -123,12 +141,12 @@ class GraspTrainingData:
         clouds = torch.as_tensor(np.stack([clouds_by_id[i] for i in keep_ids]), dtype=torch.float32)
         O, V, N, _ = clouds.shape
         clouds = fps_resample(clouds.reshape(O * V, N, 3), input_points).reshape(O, V, input_points, 3)
-        poses = pose7_to_matrix(torch.as_tensor(np.asarray(grasps["wrist_pose"])[mask], dtype=torch.float32))
+        poses = pose7_to_matrix(torch.as_tensor(grasps.wrist_pose[mask], dtype=torch.float32))
         return cls(
             clouds=clouds,
             wrist_poses=poses,
-            joints=torch.as_tensor(np.asarray(grasps["hand_joints"])[mask], dtype=torch.float32),
-            success=torch.as_tensor(np.asarray(grasps["success"])[mask], dtype=torch.bool),
+            joints=torch.as_tensor(grasps.hand_joints[mask], dtype=torch.float32),
+            success=torch.as_tensor(grasps.success[mask], dtype=torch.bool),
             object_index=torch.as_tensor(new_index[mask]),
             object_ids=keep_ids,
             translation_scale=translation_scale,

@@ -75,7 +75,9 @@ def load_grasp_model(path: str | Path | None = None, map_location: str = "cpu") 
             f"grasp-model weights file {path} is corrupt or not a torch file: {exc}"
         ) from exc
     except Exception as exc:  # unpickling errors of weights_only loads have varied types
-        raise GraspModelWeightsError(f"grasp-model weights file {path} cannot be read: {exc}") from exc
+        raise GraspModelWeightsError(
+            f"grasp-model weights file {path} is corrupt (cannot be unpickled: {exc})"
+        ) from exc
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise GraspModelWeightsError(
             f"{path} is not a grasp-model weights file (missing format tag '{FORMAT}')"
