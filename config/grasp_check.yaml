@@ -3,7 +3,7 @@
 timestep: 0.002          # s
 integrator: implicitfast
 object_mass: 0.1         # kg, uniform density over the object's convex parts
-friction: [0.7, 0.02, 0.0001]   # MuJoCo sliding, torsional, rolling, for hand / object / table contacts
+friction: [1.0, 0.02, 0.0001]   # MuJoCo sliding (rubber pads on common objects), torsional, rolling; all contacts
 condim: 4                # contact dimensionality (4: sliding + torsional friction)
 solref: [0.01, 1.0]
 # Start: hand at the wrist pose, fingers opened from the target joints by this margin
@@ -14,13 +14,15 @@ opening_margin: 0.20
 penetration_tolerance: 0.003
 # Close: finger servos aim at target + squeeze_offset (rad, along the closing direction).
 squeeze_offset: 0.25
-close_time: 0.25         # s, closing with the object resting on the table under gravity
+close_time: 0.2          # s, closing with the object resting on the table under gravity
 # Pull: the table is removed and a force of object_mass * g pulls the object along each of
 # the 6 directions +-x, +-y, +-z (table frame), each from the post-squeeze state.
 pull_directions: 6
-pull_time: 0.25          # s per direction
+pull_time: 0.15          # s per direction
 gravity: 9.81
+# Closing must leave the object within this distance (m) of where it rested.
+max_closing_displacement: 0.05
 # Success: in every pull, the object's pose relative to the palm stays within these bounds
-# of its pose at the start of the check (before closing).
+# of its pose after closing.
 max_translation: 0.02    # m
 max_rotation_deg: 15.0

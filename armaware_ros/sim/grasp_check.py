@@ -12,9 +12,11 @@ qy, qz, qw]) and target hand joints. The check (parameters in config/grasp_check
    direction) for `close_time`, object under gravity on the table.
 4. Pull: the table is removed; from the post-closing state, a force of m*g pulls the
    object along each of +x, -x, +y, -y, +z, -z in turn (`pull_time` each, gravity off).
+   If closing pushed the object more than `max_closing_displacement` from where it rested,
+   the grasp fails ("knocked_away": the fingers did not close on the object where it was).
 5. Success: in all six pulls the object stays within `max_translation` and
-   `max_rotation_deg` of its start pose relative to the hand (the hand's base is fixed, so
-   relative to the table frame as well), measured at every step.
+   `max_rotation_deg` of its post-closing pose relative to the hand (the hand's base is
+   fixed, so relative to the table frame as well), sampled every pull_time / 5.
 
 Deterministic: every check starts from mj_resetData and a fixed input, so the same input
 gives the same verdict.
@@ -47,6 +49,7 @@ class GraspCheckConfig:
     pull_time: float = 0.25
     max_translation: float = 0.02
     max_rotation_deg: float = 15.0
+    max_closing_displacement: float = 0.05
 
     @classmethod
     def load(cls, path: str | Path = DEFAULT_CHECK_CONFIG) -> GraspCheckConfig:
@@ -61,7 +64,7 @@ class GraspCheckConfig:
             gravity=float(raw["gravity"]))
         cfg = cls(world=world, **{k: raw[k] for k in (
             "opening_margin", "penetration_tolerance", "squeeze_offset", "close_time", "pull_directions",
-            "pull_time", "max_translation", "max_rotation_deg")})
+            "pull_time", "max_translation", "max_rotation_deg", "max_closing_displacement")})
         if cfg.pull_directions not in (1, 6):
             raise ValueError(f"pull_directions must be 6 (+-x, +-y, +-z) or 1 (lift, -z gravity), "
                              f"got {cfg.pull_directions}")
@@ -71,7 +74,7 @@ class GraspCheckConfig:
 @dataclass
 class CheckResult:
     success: bool
-    reason: str  # "success" | "penetration_object" | "penetration_table" | "slipped_<dir>" | "no_contact"
+    reason: str  # "success" | "penetration_object" | "penetration_table" | "knocked_away" | "slipped_<dir>"
     pregrasp_joints: np.ndarray
     target_joints: np.ndarray
     closed_joints: np.ndarray  # finger joints after closing (before the pulls)
@@ -130,7 +133,7 @@ class GraspCheck:
             return result(False, "penetration_table")
         if pen_obj > cfg.penetration_tolerance:
             return result(False, "penetration_object")
-        p0, q0 = world.object_pose()
+        start_pos, _ = world.object_pose()
         ctrl = self.squeeze_target(target)
         d.ctrl[world.actuators] = ctrl
         gravity = cfg.world.gravity
@@ -139,10 +142,9 @@ class GraspCheck:
         n_pull = int(round(cfg.pull_time / m.opt.timestep))
         mujoco.mj_step(m, d, n_close)
         closed = d.qpos[world.finger_qpos].copy()
-        dt = float(np.linalg.norm(d.qpos[world.object_qpos:world.object_qpos + 3] - p0))
-        dr = _quat_angle_deg(d.qpos[world.object_qpos + 3:world.object_qpos + 7], q0)
-        if dt > cfg.max_translation or dr > cfg.max_rotation_deg:
-            return result(False, "moved_while_closing", closed, dt, dr)
+        p0, q0 = world.object_pose()
+        if np.linalg.norm(p0 - start_pos) > cfg.max_closing_displacement:
+            return result(False, "knocked_away", closed)
         # Pull phase: table off, gravity off, a force of m*g on the object's centre of mass.
         world.set_table(False)
         m.opt.gravity[:] = 0.0
@@ -152,7 +154,7 @@ class GraspCheck:
         weight = cfg.world.object_mass * gravity
         directions = PULL_DIRECTIONS if cfg.pull_directions == 6 else PULL_DIRECTIONS[5:]
         names = _DIR_NAMES if cfg.pull_directions == 6 else _DIR_NAMES[5:]
-        worst_t, worst_r = dt, dr
+        worst_t, worst_r = 0.0, 0.0
         chunk = max(1, n_pull // 5)
         try:
             for direction, name in zip(directions, names, strict=True):

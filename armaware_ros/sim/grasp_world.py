@@ -25,7 +25,7 @@ class WorldOptions:
     timestep: float = 0.002
     integrator: str = "implicitfast"
     object_mass: float = 0.1
-    friction: tuple[float, float, float] = (0.7, 0.02, 0.0001)
+    friction: tuple[float, float, float] = (1.0, 0.02, 0.0001)
     condim: int = 4
     solref: tuple[float, float] = (0.01, 1.0)
     gravity: float = 9.81
@@ -137,8 +137,9 @@ class GraspWorld:
 </mujoco>"""
 
     # ---- state --------------------------------------------------------------------------
-    def reset(self, wrist_pose7, joints) -> None:
-        """Object at rest, hand at the wrist pose with the given finger joints, all at rest."""
+    def reset(self, wrist_pose7, joints, full: bool = True) -> None:
+        """Object at rest, hand at the wrist pose with the given finger joints, all at rest.
+        full=False runs kinematics and collision detection only (enough for contacts)."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         d.qpos[self.object_qpos:self.object_qpos + 3] = self.object_rest_pos
@@ -149,7 +150,11 @@ class GraspWorld:
         d.qpos[self.finger_qpos] = joints
         d.ctrl[self.actuators] = joints
         self.set_table(True)
-        mujoco.mj_forward(m, d)
+        if full:
+            mujoco.mj_forward(m, d)
+        else:
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
 
     def set_table(self, enabled: bool) -> None:
         self.model.geom_contype[self.table_geom] = 1 if enabled else 0
@@ -175,15 +180,24 @@ class GraspWorld:
         pen_table = float(max(0.0, -dist[with_table].min())) if with_table.any() else 0.0
         return pen_obj, pen_table
 
-    def finger_contacts(self) -> dict[str, bool]:
-        """Which fingers touch the object or the table now (after set_fingers / mj_forward)."""
+    def finger_contacts(self) -> tuple[dict[str, bool], dict[str, bool]]:
+        """(touches the object, touches the table) per finger, for the current contacts
+        (after set_fingers / mj_forward)."""
         d = self.data
         n = d.ncon
-        touching = set()
+        on_object, on_table = set(), set()
         if n:
-            g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
-            touching = set(g1.tolist()) | set(g2.tolist())
-        return {f: bool(touching.intersection(geoms.tolist())) for f, geoms in self._finger_geoms.items()}
+            g1, g2 = d.contact.geom1[:n].tolist(), d.contact.geom2[:n].tolist()
+            for a, b in zip(g1, g2, strict=True):
+                for g, other in ((a, b), (b, a)):
+                    if self._is_hand_geom[g]:
+                        if self._is_object_geom[other]:
+                            on_object.add(g)
+                        elif other == self.table_geom:
+                            on_table.add(g)
+        obj = {f: bool(on_object.intersection(geoms.tolist())) for f, geoms in self._finger_geoms.items()}
+        table = {f: bool(on_table.intersection(geoms.tolist())) for f, geoms in self._finger_geoms.items()}
+        return obj, table
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         q = self.data.qpos[self.object_qpos:self.object_qpos + 7]

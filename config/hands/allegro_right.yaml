@@ -30,8 +30,9 @@ upper: [0.47, 1.61, 1.709, 1.618, 0.47, 1.61, 1.709, 1.618,
 open_pose: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
             0.0, 0.0, 0.0, 0.0, 1.1, 0.0, 0.0, 0.0]
 # Closing direction per joint: +1 the joint closes the hand as it grows, 0 it does not take
-# part in closing (finger spread and thumb rotation keep their pre-shape value).
-closing_direction: [0, 1, 1, 1, 0, 1, 1, 1, 0, 1, 1, 1, 0, 1, 1, 1]
+# part in closing (finger spread and the thumb's twist joint_13.0 keep their pre-shape
+# value). joint_12.0 swings the thumb from beside the palm into opposition, so it closes.
+closing_direction: [0, 1, 1, 1, 0, 1, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1]
 # Finger actuators in MuJoCo: position servos.
 actuator:
   kp: 3.0            # N m / rad

@@ -1,0 +1,1 @@
+"""Object set, grasp synthesis and the grasp dataset."""

@@ -1,0 +1,1 @@
+"""MuJoCo simulation: hand model, grasp execution check, depth camera, rendering."""

@@ -1,0 +1,19 @@
+# Grasp dataset synthesis (python -m armaware_ros.data.synthesis). Everything below, with the
+# seed, determines the dataset: each object's candidates come from its own random stream
+# (seed, object index), so the result does not depend on the number of workers or on
+# interruptions.
+version: grasps_v1
+hand: allegro_right
+seed: 0
+objects:
+  num_random_urdf: 640      # pybullet_data random_urdfs (watertight ones, seeded order)
+  num_primitives: 120       # boxes, cylinders, spheres, capsules in turn
+  test_fraction: 0.1        # per family
+  height_range: [0.04, 0.10]  # m, resting height of random_urdf objects
+  max_size: 0.18            # m, largest side
+per_object:
+  target_successes: 40      # stop sampling an object once it has this many successes
+  batch: 24                 # candidates sampled, then checked, per round
+  max_candidates: 120       # give up on an object after this many checked candidates
+  max_tries_per_batch: 600  # surface points tried per round
+pack_every: 25              # rewrite train.npz / test.npz after this many finished objects
