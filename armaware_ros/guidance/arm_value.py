@@ -1,0 +1,291 @@
+"""The value function g(x) = min over the IK set of f(x, q) and its closed-form gradient.
+
+Paper Sec. III-B/C, batched over B wrist poses x (the hand's base frame in the arm's base
+frame) and the K branches of the IK solution set Q(x):
+
+    f_reach(x, q) = 1/2 (|p_x - p_FK(q)|^2 + w^2 |log(R_x R_FK(q)^T)|^2) + 1/2 |limit violation(q)|^2
+    f_colli(q)    = (1/kappa) log(1 + exp(kappa d)) - d,  d = smallest signed clearance of the robot's
+                    spheres: the arm's at q (spheres on frames no joint moves are left out: the base
+                    cannot avoid anything) and, optionally, the hand's at x with its joints
+    f_joint(q)    = 1/2 |q - q_cur|^2                        (only when q_cur is given)
+    f = lambda_c [alpha f_reach + (1 - alpha) f_colli] + lambda_s f_joint
+    q* = argmin_k f(x, q_k),  g(x) = f(x, q*)
+    grad g(x) = df/dx + (J_lq^+)^T df/dq,   J_lq^+ = (J^T J + lambda_q^2 I)^-1 J^T
+
+Twist convention of the gradient: a perturbation xi = (v, w) of a pose x = (R, p) moves it
+to (Exp(w) R, p + v): v is the velocity of the frame origin and w the angular velocity, both
+in the arm's base frame; it is the convention of the geometric Jacobian
+(KinematicTree.point_jacobian) at the wrist origin. `grad_twist` (B, 6) = dg/dxi.
+
+Departures from the paper, each documented: the limit-violation term in f_reach (the
+metric requires q* inside the limits, and the UR5 / Panda solvers return out-of-limit
+branches for some poses); the rotation weight w (metres per radian) that makes the 6-D
+error one length; the hand's spheres (DESIGN.md: "arm and hand").
+
+Why here and not in armaware_ros.constraints: when this sampler was written that package
+was still empty (the constraints issue was in progress); this module uses only the arm,
+IK, sphere and scene models of armaware_ros.kinematics / armaware_ros.scene.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from pytorch_kinematics import transforms as pkt
+
+from armaware_ros.kinematics.arm import ArmModel
+from armaware_ros.kinematics.tree import FkResult
+from armaware_ros.scene.scene import Scene
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """The weights of f for one evaluation; lambda_c is per candidate (B,)."""
+
+    lambda_c: torch.Tensor
+    alpha: float = 0.5
+    kappa: float = 100.0
+    lambda_s: float = 1.0
+    lambda_q: float = 0.05
+    rotation_weight: float = 0.1
+    use_reach: bool = True
+    use_collision: bool = True
+    use_joint: bool = True
+
+
+@dataclass
+class ArmValue:
+    """g(x), q* and the terms at q* for B poses. Raw terms are unweighted."""
+
+    q: torch.Tensor  # (B, n) q*
+    branch: torch.Tensor  # (B,) index of q* in the IK set
+    f: torch.Tensor  # (B,) g(x) = f(x, q*)
+    f_reach: torch.Tensor  # (B,)
+    f_colli: torch.Tensor  # (B,)
+    f_joint: torch.Tensor  # (B,) 0 without q_cur
+    f_c: torch.Tensor  # (B,) alpha f_reach + (1 - alpha) f_colli of the enabled hard constraints
+    clearance: torch.Tensor  # (B,) m, smallest signed sphere clearance (arm at q*, hand at x)
+    arm_clearance: torch.Tensor  # (B,)
+    hand_clearance: torch.Tensor  # (B,) +inf without hand spheres
+    reach_error_m: torch.Tensor  # (B,) |p_x - p_FK(q*)|
+    reach_error_rad: torch.Tensor  # (B,) rotation angle of R_x R_FK(q*)^T
+    within_limits: torch.Tensor  # (B,) bool
+    ik_solutions: torch.Tensor  # (B, K, n) the IK set used
+    grad_twist: torch.Tensor | None = None  # (B, 6) dg/dxi, see the module docstring
+    grad_hard_twist: torch.Tensor | None = None  # (B, 6) gradient of f_c alone (per unit lambda_c)
+    grad_soft_twist: torch.Tensor | None = None  # (B, 6) gradient of lambda_s f_joint
+
+    def gradient_with(self, lambda_c: torch.Tensor) -> torch.Tensor:
+        """grad g for another lambda_c at the same q* (Algorithm 1 updates lambda_c before the gradient)."""
+        return lambda_c.to(self.grad_hard_twist)[:, None] * self.grad_hard_twist + self.grad_soft_twist
+
+
+def rotation_log(R: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) -> (..., 3) rotation vectors (axis * angle), robust near 0 and pi."""
+    return pkt.matrix_to_axis_angle(R)
+
+
+def _gather(t: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """t (B, K, ...) -> (B, ...) at idx (B,)."""
+    view = idx.view(-1, 1, *([1] * (t.dim() - 2))).expand(-1, 1, *t.shape[2:])
+    return t.gather(1, view).squeeze(1)
+
+
+BROAD_PHASE_M = 0.1
+
+
+class ArmConstraints:
+    """Evaluates g(x), q* and grad g(x) for one arm in one scene."""
+
+    def __init__(self, arm: ArmModel, scene: Scene, hand_spheres: bool = True):
+        if arm.spheres is None:
+            raise ValueError(f"arm '{arm.name}' was loaded without its sphere model")
+        self.arm = arm
+        self.scene = scene
+        self.use_hand_spheres = hand_spheres and arm.hand is not None
+        moving = arm.tree.ancestors[arm.spheres.frame].any(dim=-1)
+        keep = moving.nonzero().squeeze(-1)
+        order = keep[torch.argsort(arm.spheres.frame[keep], stable=True)]  # grouped by frame
+        self._frame = arm.spheres.frame[order]
+        self._centre = arm.spheres.centre[order]
+        self._radius = arm.spheres.radius[order]
+        self._groups = [(int(f), (self._frame == f).nonzero().squeeze(-1)) for f in torch.unique(self._frame)]
+        # Broad phase per frame: a bounding point and radius covering all its spheres. The SDF is
+        # 1-Lipschitz, so clearance(sphere) >= sdf(bound point) - bound radius for every sphere.
+        self._bounds = []
+        for f, idx in self._groups:
+            c = self._centre[idx]
+            mid = 0.5 * (c.min(0).values + c.max(0).values)
+            reach = ((c - mid).norm(dim=-1) + self._radius[idx]).max()
+            self._bounds.append((f, idx, mid, float(reach)))
+        if self.use_hand_spheres:
+            self._hand_radius = arm.hand.spheres.radius
+
+    @property
+    def dof(self) -> int:
+        return self.arm.dof
+
+    def _arm_centres(self, fk: FkResult) -> torch.Tensor:
+        """(..., S, 3) centres of the moving arm spheres, one matrix product per frame."""
+        parts = []
+        for f, idx in self._groups:
+            local = self._centre[idx].to(fk.R)  # (S_f, 3)
+            parts.append(local @ fk.R[..., f, :, :].transpose(-1, -2) + fk.p[..., f, None, :])
+        return torch.cat(parts, dim=-2)
+
+    def arm_sphere_clearance(self, fk: FkResult, centres: torch.Tensor) -> torch.Tensor:
+        """(..., S) signed clearance of every moving arm sphere; exact where it is below
+        BROAD_PHASE_M, else a lower bound above BROAD_PHASE_M (where f_colli and its gradient are
+        below 1e-4 for kappa >= 50, and the collision verdict is 'free' either way)."""
+        batch = centres.shape[:-2]
+        out = torch.empty(*batch, centres.shape[-2], dtype=centres.dtype)
+        mids = torch.stack([fk.R[..., f, :, :] @ mid.to(fk.R) + fk.p[..., f, :] for f, _, mid, _ in self._bounds],
+                           dim=-2)  # (..., L, 3)
+        bound = self.sphere_distance(mids) - torch.tensor([r for *_, r in self._bounds], dtype=centres.dtype)
+        for j, (_, idx, _, _) in enumerate(self._bounds):
+            lb = bound[..., j]
+            near = lb < BROAD_PHASE_M
+            block = lb[..., None].expand(*batch, idx.numel()).clone()
+            if near.any():
+                pts = centres[..., idx, :][near]  # (A, S_f, 3)
+                block[near] = self.sphere_distance(pts) - self._radius[idx].to(centres.dtype)
+            out[..., idx] = block
+        return out
+
+    def sphere_distance(self, points: torch.Tensor) -> torch.Tensor:
+        """Scene SDF at sphere centres (..., 3), evaluated in float32 (1e-7 m is far below the
+        sphere model's own error) and returned in the input dtype."""
+        flat = points.reshape(-1, 3)
+        return self.scene.distance(flat.to(torch.float32)).to(points.dtype).reshape(points.shape[:-1])
+
+    def hand_centres(self, x: torch.Tensor, hand_joints: torch.Tensor | None) -> torch.Tensor:
+        """(B, H, 3) hand sphere centres in the base frame for wrist poses x (B, 4, 4)."""
+        local = self.arm.hand.sphere_centres(hand_joints, dtype=x.dtype)
+        if local.dim() == 2:
+            local = local.expand(x.shape[0], -1, -1)
+        return local @ x[:, :3, :3].transpose(-1, -2) + x[:, None, :3, 3]
+
+    def evaluate(
+        self,
+        x: torch.Tensor,
+        weights: CostWeights,
+        q_cur: torch.Tensor | None = None,
+        q_ref: torch.Tensor | None = None,
+        hand_joints: torch.Tensor | None = None,
+        num_ik_solutions: int | None = None,
+        gradient: bool = True,
+    ) -> ArmValue:
+        """x (B, 4, 4) float64 wrist poses in the base frame.
+
+        q_cur (n,): joint-proximity reference (f_joint is 0 without it). q_ref (B, n) or (n,):
+        reference for the IK solver (2*pi shifts, warm starts); defaults to q_cur, else home.
+        hand_joints (B, h): for the hand's spheres; the open pose if None.
+        """
+        arm, dtype = self.arm, x.dtype
+        B = x.shape[0]
+        lam_c = weights.lambda_c.to(dtype).expand(B)
+        if q_ref is None:
+            q_ref = q_cur if q_cur is not None else arm.home
+        sols = arm.ik(x, q_ref.to(dtype))
+        q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
+        K = q.shape[1]
+        fk = arm.fk(q)
+        wf = arm.wrist_frame
+        R_fk, p_fk = fk.R[..., wf, :, :], fk.p[..., wf, :]
+        e_p = x[:, None, :3, 3] - p_fk  # (B, K, 3)
+        e_r = rotation_log(x[:, None, :3, :3] @ R_fk.transpose(-1, -2))
+        lower, upper = arm.lower.to(q), arm.upper.to(q)
+        over, under = (q - upper).clamp_min(0.0), (lower - q).clamp_min(0.0)
+        w2 = weights.rotation_weight**2
+        f_reach = 0.5 * ((e_p * e_p).sum(-1) + w2 * (e_r * e_r).sum(-1) + (over**2 + under**2).sum(-1))
+
+        # Collision: smallest clearance over the arm's spheres (per branch) and the hand's.
+        centres = self._arm_centres(fk)  # (B, K, S, 3)
+        sdf = self.arm_sphere_clearance(fk, centres)
+        d_arm, s_arm = sdf.min(dim=-1)  # (B, K)
+        if self.use_hand_spheres:
+            hc = self.hand_centres(x, hand_joints)
+            hs = self.sphere_distance(hc) - self._hand_radius.to(dtype)
+            d_hand, s_hand = hs.min(dim=-1)
+        else:
+            hc = None
+            d_hand = torch.full((B,), float("inf"), dtype=dtype)
+            s_hand = torch.zeros(B, dtype=torch.long)
+        d = torch.minimum(d_arm, d_hand[:, None])
+        kappa = weights.kappa
+        f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
+
+        if q_cur is not None:
+            dq = q - q_cur.to(q)
+            f_joint = 0.5 * (dq * dq).sum(-1)
+        else:
+            f_joint = torch.zeros(B, K, dtype=dtype)
+        a = weights.alpha
+        f_c = a * f_reach * weights.use_reach + (1.0 - a) * f_colli * weights.use_collision
+        f = lam_c[:, None] * f_c + weights.lambda_s * weights.use_joint * f_joint
+        branch = f.argmin(dim=1)
+
+        q_star = _gather(q, branch)
+        value = ArmValue(
+            q=q_star,
+            branch=branch,
+            f=_gather(f, branch),
+            f_reach=_gather(f_reach, branch),
+            f_colli=_gather(f_colli, branch),
+            f_joint=_gather(f_joint, branch),
+            f_c=_gather(f_c, branch),
+            clearance=_gather(d, branch),
+            arm_clearance=_gather(d_arm, branch),
+            hand_clearance=d_hand,
+            reach_error_m=_gather(e_p, branch).norm(dim=-1),
+            reach_error_rad=_gather(e_r, branch).norm(dim=-1),
+            within_limits=((q_star >= lower - 1e-9) & (q_star <= upper + 1e-9)).all(-1),
+            ik_solutions=q,
+        )
+        if not gradient:
+            return value
+
+        # Closed-form gradient at q* (one branch per candidate).
+        fk_star = FkResult(_gather(fk.R, branch), _gather(fk.p, branch))
+        J = arm.tree.point_jacobian(fk_star, wf, fk_star.p[..., wf, :])  # (B, 6, n)
+        # Hard terms per unit lambda_c; the soft term carries lambda_s.
+        dfdx = torch.zeros(B, 6, dtype=dtype)
+        dfdq = torch.zeros(B, arm.dof, dtype=dtype)
+        if weights.use_reach:
+            err = torch.cat([_gather(e_p, branch), w2 * _gather(e_r, branch)], dim=-1)  # (B, 6)
+            c = a
+            limit_grad = _gather(over, branch) - _gather(under, branch)
+            dfdx = dfdx + c * err
+            dfdq = dfdq + c * (-(J.transpose(-1, -2) @ err.unsqueeze(-1)).squeeze(-1) + limit_grad)
+        if weights.use_collision:
+            d_star = value.clearance
+            scale = (1.0 - a) * (-torch.sigmoid(-kappa * d_star))  # d f_colli / d d, weighted
+            arm_closest = value.arm_clearance <= d_hand
+            s_star = _gather(s_arm, branch)  # (B,)
+            c_arm = _gather(_gather(centres, branch), s_star)  # (B, 3)
+            if hc is not None:
+                c_hand = hc[torch.arange(B), s_hand]
+                point = torch.where(arm_closest[:, None], c_arm, c_hand)
+            else:
+                point = c_arm
+            _, normal, _ = self.scene.query(point, grad=True)
+            frame = self._frame[s_star]
+            Jp = arm.tree.point_jacobian(fk_star, frame, c_arm)[:, :3, :]  # (B, 3, n)
+            g_arm = (Jp.transpose(-1, -2) @ normal.unsqueeze(-1)).squeeze(-1)
+            dfdq = dfdq + torch.where(arm_closest[:, None], scale[:, None] * g_arm, torch.zeros_like(g_arm))
+            if hc is not None:
+                lever = point - x[:, :3, 3]
+                twist = torch.cat([normal, torch.linalg.cross(lever, normal)], dim=-1)
+                dfdx = dfdx + torch.where(arm_closest[:, None], torch.zeros_like(twist), scale[:, None] * twist)
+        dfdq_soft = torch.zeros_like(dfdq)
+        if weights.use_joint and q_cur is not None and weights.lambda_s > 0:
+            dfdq_soft = weights.lambda_s * (q_star - q_cur.to(q_star))
+        lq2 = weights.lambda_q**2
+        A = J.transpose(-1, -2) @ J + lq2 * torch.eye(arm.dof, dtype=dtype)
+        indirect = (J @ torch.linalg.solve(A, torch.stack([dfdq, dfdq_soft], dim=-1))).transpose(-1, -2)
+        value.grad_hard_twist = dfdx + indirect[:, 0]
+        value.grad_soft_twist = indirect[:, 1]
+        value.grad_twist = value.gradient_with(lam_c)
+        return value

@@ -1,0 +1,183 @@
+"""The pieces every sampling method shares: one encoded cloud, the arm constraints, the
+options, the per-step constraint evaluation, the gradient conversion and the common
+evaluation protocol that turns final diffusion vectors into a SampleResult.
+
+The model frame is the arm's base frame (z up), so the cloud goes in as it is and the
+normalizer's poses are base-frame poses.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from contextlib import contextmanager
+
+import numpy as np
+import torch
+
+from armaware_ros.guidance.arm_value import ArmConstraints, ArmValue, CostWeights
+from armaware_ros.guidance.options import SamplerOptions
+from armaware_ros.guidance.pose_gradient import clip_norm, palm_point_nullspace, twist_to_vector_gradient
+from armaware_ros.guidance.result import SampleResult
+from armaware_ros.model.sampler import CloudConditioning, GraspSampler
+from armaware_ros.sim.hand_model import load_hand_config
+
+
+class Timer:
+    """Accumulates wall time per named component."""
+
+    def __init__(self):
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    @contextmanager
+    def __call__(self, name: str):
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] += time.perf_counter() - start
+
+
+def palm_point_of(arm) -> torch.Tensor:
+    """The hand config's palm centre (hand base frame), the point null-space projection keeps fixed."""
+    name = arm.config.get("hand", {}).get("name", "allegro_right")
+    return torch.tensor(load_hand_config(name).palm_center, dtype=torch.float64)
+
+
+class SamplingContext:
+    """One sampling call: cloud conditioning, constraints, options, q_cur, a timer."""
+
+    def __init__(
+        self,
+        sampler: GraspSampler,
+        constraints: ArmConstraints,
+        cond: CloudConditioning,
+        options: SamplerOptions,
+        q_cur: torch.Tensor | None,
+        palm_point: torch.Tensor,
+    ):
+        self.sampler = sampler
+        self.model = sampler.model
+        self.constraints = constraints
+        self.cond = cond
+        self.options = options
+        self.q_cur = q_cur
+        self.palm_point = palm_point
+        self.timer = Timer()
+
+    # ---- weights ------------------------------------------------------------------------
+    def weights(self, lambda_c: torch.Tensor, all_on: bool = False) -> CostWeights:
+        o = self.options
+        return CostWeights(
+            lambda_c=lambda_c,
+            alpha=o.alpha,
+            kappa=o.kappa,
+            lambda_s=o.lambda_s,
+            lambda_q=o.lambda_q,
+            rotation_weight=o.rotation_weight,
+            use_reach=True if all_on else o.use_reach,
+            use_collision=True if all_on else o.use_collision,
+            use_joint=True if all_on else o.use_joint,
+        )
+
+    def evaluation_lambda_c(self) -> float:
+        return self.options.lambda_c_init if self.options.lambda_c_init > 0 else 1.0
+
+    # ---- per-step pieces ----------------------------------------------------------------
+    def poses(self, v: torch.Tensor) -> torch.Tensor:
+        with self.timer("conversion"):
+            return self.cond.normalizer.to_matrix(v).to(torch.float64)
+
+    def hand_joints(self, v: torch.Tensor) -> torch.Tensor:
+        with self.timer("predict_joints"), torch.inference_mode():
+            return self.model.joint_regressor.predict(v, self.cond.feature)
+
+    def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
+                 hand_joints: torch.Tensor | None = None) -> ArmValue:
+        """g, q* (and grad g) at the poses of normalized vectors v (B, 9)."""
+        X = self.poses(v)
+        if hand_joints is None and self.constraints.use_hand_spheres:
+            hand_joints = self.hand_joints(v)
+        with self.timer("constraints"):
+            return self.constraints.evaluate(
+                X,
+                self.weights(lambda_c, all_on),
+                q_cur=self.q_cur,
+                hand_joints=None if hand_joints is None else hand_joints.to(torch.float64),
+                num_ik_solutions=self.options.num_ik_solutions,
+                gradient=gradient,
+            )
+
+    def vector_gradient(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+        """Twist gradient at the poses of v -> clipped dg/dv (B, 9), with the optional projection."""
+        with self.timer("conversion"):
+            if self.options.nullspace_projection:
+                grad_twist = palm_point_nullspace(grad_twist, self.cond.normalizer.to_matrix(v).double(),
+                                                  self.palm_point)
+            g = twist_to_vector_gradient(grad_twist, v, self.cond.normalizer)
+            return clip_norm(g, self.options.gradient_clip)
+
+    # ---- the shared evaluation protocol -------------------------------------------------
+    def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None) -> SampleResult:
+        """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init)."""
+        o = self.options
+        x0 = x0.detach()
+        joints = self.hand_joints(x0)
+        with self.timer("evaluator"), torch.inference_mode():
+            scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
+        lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
+        val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
+        X = self.poses(x0)
+        reach_ok = val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
+        colli_ok = val.clearance > 0
+        arm = self.constraints.arm
+
+        def np_(t):
+            return t.detach().cpu().numpy()
+
+        return SampleResult(
+            method=method,
+            wrist_poses=np_(X),
+            hand_joints=np_(joints.double()),
+            arm_joints=np_(val.q),
+            ik_branch=np_(val.branch),
+            scores=np_(scores.double()),
+            f=np_(val.f),
+            f_reach=np_(val.f_reach),
+            f_colli=np_(val.f_colli),
+            f_joint=np_(val.f_joint),
+            min_clearance=np_(val.clearance),
+            reach_error_m=np_(val.reach_error_m),
+            reach_error_rad=np_(val.reach_error_rad),
+            within_limits=np_(val.within_limits),
+            reach_feasible=np_(reach_ok),
+            collision_free=np_(colli_ok),
+            feasible=np_(reach_ok & colli_ok),
+            pose_vectors=np_(x0.double()),
+            history={k: np.stack(v) if isinstance(v, list) else v for k, v in (history or {}).items()},
+            timings=dict(self.timer.seconds),
+            seed=int(seed),
+            hand_joint_names=list(arm.config.get("hand", {}).get("joint_names", [])),
+            arm_joint_names=list(arm.joint_names),
+        )
+
+
+class History:
+    """Per-step constraint losses at q* for the case-study plot."""
+
+    KEYS = ("f_reach", "f_colli", "f_joint", "clearance", "lambda_c", "grad_norm")
+
+    def __init__(self):
+        self.data: dict[str, list] = {k: [] for k in self.KEYS}
+        self.data["timestep"] = []
+
+    def add(self, timestep: int, value: ArmValue, lambda_c: torch.Tensor, grad: torch.Tensor | None):
+        self.data["timestep"].append(np.int64(timestep))
+        for k in ("f_reach", "f_colli", "f_joint", "clearance"):
+            self.data[k].append(getattr(value, k).detach().cpu().numpy())
+        self.data["lambda_c"].append(lambda_c.detach().cpu().numpy().astype(np.float64))
+        gn = grad.norm(dim=-1) if grad is not None else torch.zeros(lambda_c.shape[0])
+        self.data["grad_norm"].append(gn.detach().cpu().numpy().astype(np.float64))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.stack(v) for k, v in self.data.items() if v}

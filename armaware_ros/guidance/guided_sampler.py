@@ -1,0 +1,192 @@
+"""Arm-aware guided DDIM sampling (paper Algorithm 1) and the one entry point for every method.
+
+    from armaware_ros.guidance import ArmAwareSampler
+    sampler = ArmAwareSampler(model, "ur5", "s1_corridor")      # GraspModel (or GraspSampler), arm, scene
+    res = sampler.sample(cloud_base, q_cur=None, num_candidates=100, seed=0, method="guided")
+    res.wrist_poses[res.feasible]                                # (F, 4, 4) in the arm's base frame
+
+or in one call: `sample(method, model, cloud_base, arm, scene, q_cur, options, num_candidates, seed)`.
+
+Arguments
+- model: armaware_ros.model.GraspModel or GraspSampler (the arm-agnostic diffusion model).
+- cloud_base: (N, 3) numpy or torch, the object's points in the arm's base frame (z up).
+- arm: ArmModel or a name / YAML path for armaware_ros.kinematics.arm.load_arm.
+- scene: Scene or a name / YAML path for armaware_ros.scene.scene_file.load_scene.
+- q_cur: (n,) current / reference configuration for joint proximity, or None (f_joint off).
+- options: SamplerOptions (config/sampler.yaml by default), or a dict of overrides.
+- method: "guided" (Algorithm 1), "rs" (rejection sampling: unguided DDIM, the same
+  evaluation), "pd" (projected denoising, Ko et al. 2025), "psr" (post-sampling
+  refinement, DexDiffuser-style); the service's names "rejection", "projected", "refine"
+  are accepted too.
+- seed: the same seed gives the same result (same initial noise for every method).
+
+Returns a SampleResult (armaware_ros.guidance.result): wrist_poses (B, 4, 4), hand_joints
+(B, 16), arm_joints q* (B, n), ik_branch, scores, f / f_reach / f_colli / f_joint,
+min_clearance, reach_error_m / _rad, within_limits, reach_feasible, collision_free,
+feasible (sphere / IK verdicts), pose_vectors, history (per-step losses at q*, when
+recorded), timings (s per component: network, constraints, conversion, predict_joints,
+evaluator).
+
+Algorithm 1, per step t = T_N .. 1: x_{t-1}^DDIM and x0_hat from the model; the IK set
+Q(x0_hat), f and q* = argmin f; lambda_c += eta_lambda f_c(x0_hat, q*); grad g(x0_hat) in
+closed form (arm_value.py), converted to the normalized pose vector (pose_gradient.py),
+optionally projected onto the palm-point null space, clipped; x_{t-1} = x_{t-1}^DDIM -
+(beta_t / 2) grad g. With gradient_at = "xt" the gradient is taken at x_t instead.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from armaware_ros.guidance.arm_value import ArmConstraints
+from armaware_ros.guidance.context import History, SamplingContext, palm_point_of
+from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
+from armaware_ros.guidance.result import SampleResult
+from armaware_ros.kinematics.arm import ArmModel, load_arm
+from armaware_ros.model.grasp_model import GraspModel
+from armaware_ros.model.sampler import GraspSampler
+from armaware_ros.scene.scene import Scene
+from armaware_ros.scene.scene_file import load_scene
+
+METHODS = ("guided", "rs", "pd", "psr")
+ALIASES = {"rejection": "rs", "projected": "pd", "refine": "psr"}
+
+
+def canonical_method(method: str) -> str:
+    m = ALIASES.get(method, method)
+    if m not in METHODS:
+        raise ValueError(f"unknown sampling method '{method}'; known: {list(METHODS) + list(ALIASES)}")
+    return m
+
+
+def guidance_enabled(options: SamplerOptions) -> bool:
+    return options.use_reach or options.use_collision or options.use_joint
+
+
+def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -> tuple[torch.Tensor, dict]:
+    """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays."""
+    o = ctx.options
+    B = x.shape[0]
+    lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
+    history = History()
+    for t in ctx.sampler.timesteps:
+        with ctx.timer("network"):
+            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+        x_prev = out.prev_sample.clone()
+        if guided or record:
+            v = out.pred_original_sample if o.gradient_at == "x0" else x
+            value = ctx.evaluate(v, lam, gradient=guided)
+            grad = None
+            if guided:
+                lam = lam + o.eta_lambda * value.f_c
+                grad = ctx.vector_gradient(value.gradient_with(lam), v)
+                x_prev = x_prev - 0.5 * out.beta_t * grad.to(x_prev.dtype)
+            if record:
+                history.add(t, value, lam, grad)
+        x = x_prev
+    return x, history.arrays() if record else {}
+
+
+class ArmAwareSampler:
+    """The grasp model, one arm and one scene, ready to sample for many clouds."""
+
+    def __init__(
+        self,
+        model: GraspModel | GraspSampler,
+        arm: ArmModel | str | Path,
+        scene: Scene | str | Path,
+        options: SamplerOptions | dict | None = None,
+    ):
+        self.options = _options(options)
+        self.model = model.model if isinstance(model, GraspSampler) else model
+        self.arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
+        self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
+        self.palm_point = palm_point_of(self.arm)
+        self._samplers: dict[int, GraspSampler] = {}
+        self._constraints: dict[bool, ArmConstraints] = {}
+
+    def grasp_sampler(self, steps: int) -> GraspSampler:
+        if steps not in self._samplers:
+            self._samplers[steps] = GraspSampler(self.model, num_inference_steps=steps)
+        return self._samplers[steps]
+
+    def constraints(self, hand_spheres: bool) -> ArmConstraints:
+        if hand_spheres not in self._constraints:
+            self._constraints[hand_spheres] = ArmConstraints(self.arm, self.scene, hand_spheres=hand_spheres)
+        return self._constraints[hand_spheres]
+
+    def context(self, cloud_base, q_cur, options: SamplerOptions) -> SamplingContext:
+        sampler = self.grasp_sampler(options.num_inference_steps)
+        start = time.perf_counter()
+        cond = sampler.prepare(cloud_base, None)
+        q = None
+        if q_cur is not None:
+            q = torch.as_tensor(np.asarray(q_cur, dtype=np.float64)).reshape(-1)
+            if q.shape[0] != self.arm.dof or not torch.isfinite(q).all():
+                raise ValueError(f"q_cur must hold {self.arm.dof} finite joint values for arm '{self.arm.name}', "
+                                 f"got shape {tuple(q.shape)}")
+        ctx = SamplingContext(sampler, self.constraints(options.hand_spheres), cond, options, q, self.palm_point)
+        ctx.timer.seconds["encode"] += time.perf_counter() - start
+        return ctx
+
+    def sample(
+        self,
+        cloud_base,
+        q_cur=None,
+        num_candidates: int = 100,
+        seed: int = 0,
+        method: str = "guided",
+        options: SamplerOptions | dict | None = None,
+        record_history: bool = False,
+    ) -> SampleResult:
+        method = canonical_method(method)
+        if num_candidates < 1:
+            raise ValueError(f"num_candidates must be positive, got {num_candidates}")
+        opts = self.options if options is None else _options(options, self.options)
+        ctx = self.context(cloud_base, q_cur, opts)
+        x_T = ctx.sampler.initial_noise(num_candidates, seed)
+        if method == "guided":
+            x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history)
+        elif method == "rs":
+            x0, hist = denoise(ctx, x_T, guided=False, record=record_history)
+        elif method == "pd":
+            from armaware_ros.guidance.baselines import projected_denoise
+
+            x0, hist = projected_denoise(ctx, x_T, seed, record=record_history)
+        else:
+            from armaware_ros.guidance.baselines import refine_after_sampling
+
+            x0, hist = refine_after_sampling(ctx, x_T, record=record_history)
+        return ctx.finish(method, x0, seed, hist)
+
+
+def _options(options, base: SamplerOptions | None = None) -> SamplerOptions:
+    if options is None:
+        return base if base is not None else load_sampler_options()
+    if isinstance(options, SamplerOptions):
+        return options
+    if isinstance(options, dict):
+        return (base or load_sampler_options()).replace(**options)
+    raise TypeError(f"options must be SamplerOptions, a dict of overrides or None, got {type(options).__name__}")
+
+
+def sample(
+    method: str,
+    model: GraspModel | GraspSampler,
+    cloud_base,
+    arm: ArmModel | str | Path,
+    scene: Scene | str | Path,
+    q_cur=None,
+    options: SamplerOptions | dict | None = None,
+    num_candidates: int = 100,
+    seed: int = 0,
+    record_history: bool = False,
+) -> SampleResult:
+    """One call: build an ArmAwareSampler and sample (see the module docstring)."""
+    return ArmAwareSampler(model, arm, scene, options).sample(
+        cloud_base, q_cur, num_candidates, seed, method, record_history=record_history
+    )

@@ -1,0 +1,103 @@
+"""Options of the arm-aware sampler and its baselines, with defaults from config/sampler.yaml.
+
+    opts = load_sampler_options()                      # config/sampler.yaml
+    opts = load_sampler_options(kappa=50.0)            # with overrides
+    opts = opts.replace(use_collision=False)           # a "w/o collision" ablation
+
+Every field is documented in config/sampler.yaml. Unknown keys and out-of-range values
+raise ValueError naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from armaware_ros.kinematics.config_paths import config_dir
+
+GRADIENT_AT = ("x0", "xt")
+
+
+@dataclass(frozen=True)
+class SamplerOptions:
+    num_inference_steps: int = 10
+    num_ik_solutions: int | None = None
+    gradient_at: str = "x0"
+    nullspace_projection: bool = False
+    gradient_clip: float | None = 1.0
+    lambda_c_init: float = 20.0
+    eta_lambda: float = 200.0
+    alpha: float = 0.5
+    kappa: float = 100.0
+    lambda_s: float = 1.0
+    lambda_q: float = 0.05
+    rotation_weight: float = 0.1
+    use_reach: bool = True
+    use_collision: bool = True
+    use_joint: bool = True
+    hand_spheres: bool = True
+    reach_tol_m: float = 0.005
+    reach_tol_rad: float = 0.02
+    pd_joint_samples: int = 8
+    pd_iterations: int = 3
+    psr_iterations: int = 20
+    psr_step: float = 0.05
+
+    def __post_init__(self):
+        def need(cond: bool, key: str, what: str):
+            if not cond:
+                raise ValueError(f"sampler option {key} = {getattr(self, key)!r}: {what}")
+
+        need(self.num_inference_steps >= 1, "num_inference_steps", "must be >= 1")
+        need(self.num_ik_solutions is None or self.num_ik_solutions >= 1, "num_ik_solutions", "must be >= 1 or null")
+        need(self.gradient_at in GRADIENT_AT, "gradient_at", f"must be one of {GRADIENT_AT}")
+        need(self.gradient_clip is None or self.gradient_clip > 0, "gradient_clip", "must be > 0 or null")
+        need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
+        need(self.eta_lambda >= 0, "eta_lambda", "must be >= 0")
+        need(0.0 <= self.alpha <= 1.0, "alpha", "must lie in [0, 1]")
+        need(self.kappa > 0, "kappa", "must be > 0")
+        need(self.lambda_s >= 0, "lambda_s", "must be >= 0")
+        need(self.lambda_q >= 0, "lambda_q", "must be >= 0")
+        need(self.rotation_weight > 0, "rotation_weight", "must be > 0")
+        need(self.reach_tol_m > 0 and self.reach_tol_rad > 0, "reach_tol_m", "tolerances must be > 0")
+        need(self.pd_joint_samples >= 1, "pd_joint_samples", "must be >= 1")
+        need(self.pd_iterations >= 1, "pd_iterations", "must be >= 1")
+        need(self.psr_iterations >= 0, "psr_iterations", "must be >= 0")
+        need(self.psr_step > 0, "psr_step", "must be > 0")
+
+    def replace(self, **changes) -> SamplerOptions:
+        _check_keys(changes, "override")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _check_keys(d: dict, where: str) -> None:
+    known = {f.name for f in dataclasses.fields(SamplerOptions)}
+    unknown = sorted(set(d) - known)
+    if unknown:
+        raise ValueError(f"unknown sampler option(s) in {where}: {unknown}; known: {sorted(known)}")
+
+
+def default_options_path() -> Path:
+    return config_dir() / "sampler.yaml"
+
+
+def load_sampler_options(path: str | Path | None = None, **overrides) -> SamplerOptions:
+    """Options from a YAML file (default config/sampler.yaml), then keyword overrides."""
+    path = Path(path) if path is not None else default_options_path()
+    if not path.is_file():
+        raise FileNotFoundError(f"sampler options file does not exist: {path}")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"sampler options file {path} is not valid YAML: {exc}") from exc
+    if not isinstance(raw, dict):
+        raise ValueError(f"sampler options file {path}: expected a mapping at the top level")
+    _check_keys(raw, str(path))
+    _check_keys(overrides, "overrides")
+    return SamplerOptions(**{**raw, **overrides})

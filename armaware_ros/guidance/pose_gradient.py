@@ -1,0 +1,72 @@
+"""From a twist gradient at a wrist pose to the gradient in the model's normalized 9-D vector.
+
+The diffusion model works in v = [(p - c) / s, r6(R)] (armaware_ros.model.normalization).
+A gradient dg/dxi in twist form (v_lin, w; see arm_value.py) is pulled back through the
+map v -> T(v) of `PoseNormalizer.to_matrix` (Gram-Schmidt on the 6-D part) by
+differentiating the first-order surrogate
+
+    s(v) = g_p . p(v) + g_w . vee(skew(R(v) R0^T)),   vee(skew(A)) = 1/2 [A32 - A23, A13 - A31, A21 - A12]
+
+whose differential at v0 equals dg = g_p . dp + g_w . dw for dw the world-frame rotation
+increment, so ds/dv at v0 is exactly dg/dv (the paper's "gradient conversion").
+
+`palm_point_nullspace` projects a twist gradient onto the null space of the task "keep a
+palm point fixed in the base frame" (paper Appendix A-C): the twists that leave the point
+where it is rotate the hand about it and do not move it.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from armaware_ros.model.normalization import PoseNormalizer
+
+
+def twist_to_vector_gradient(grad_twist: torch.Tensor, v: torch.Tensor, normalizer: PoseNormalizer) -> torch.Tensor:
+    """grad_twist (B, 6) at the poses of normalized vectors v (B, 9) -> dg/dv (B, 9), in v's dtype."""
+    with torch.inference_mode(False), torch.enable_grad():
+        vv = v.detach().clone().requires_grad_(True)
+        T = normalizer.to_matrix(vv)
+        R = T[:, :3, :3]
+        A = R @ R.detach().transpose(-1, -2)
+        rot = 0.5 * torch.stack([A[:, 2, 1] - A[:, 1, 2], A[:, 0, 2] - A[:, 2, 0], A[:, 1, 0] - A[:, 0, 1]], dim=-1)
+        g = grad_twist.detach().to(vv.dtype)
+        s = (g[:, :3] * T[:, :3, 3]).sum() + (g[:, 3:] * rot).sum()
+        (grad,) = torch.autograd.grad(s, vv)
+    return grad.detach()
+
+
+def _skew(r: torch.Tensor) -> torch.Tensor:
+    z = torch.zeros_like(r[..., 0])
+    return torch.stack(
+        [
+            torch.stack([z, -r[..., 2], r[..., 1]], dim=-1),
+            torch.stack([r[..., 2], z, -r[..., 0]], dim=-1),
+            torch.stack([-r[..., 1], r[..., 0], z], dim=-1),
+        ],
+        dim=-2,
+    )
+
+
+def palm_point_nullspace(grad_twist: torch.Tensor, wrist: torch.Tensor, palm_point: torch.Tensor) -> torch.Tensor:
+    """Project grad_twist (B, 6) onto the null space of d(palm point)/d(xi).
+
+    wrist (B, 4, 4) poses, palm_point (3,) in the hand's base frame. The point's velocity
+    is A xi with A = [I, -[c - p]x]; the projector is I - A^T (A A^T)^-1 A.
+    """
+    c = wrist[:, :3, :3] @ palm_point.to(wrist) + wrist[:, :3, 3]
+    r = c - wrist[:, :3, 3]
+    B = grad_twist.shape[0]
+    eye = torch.eye(3, dtype=grad_twist.dtype).expand(B, 3, 3)
+    A = torch.cat([eye, -_skew(r).to(grad_twist)], dim=-1)  # (B, 3, 6)
+    AAt = A @ A.transpose(-1, -2)
+    correction = A.transpose(-1, -2) @ torch.linalg.solve(AAt, (A @ grad_twist.unsqueeze(-1)))
+    return grad_twist - correction.squeeze(-1)
+
+
+def clip_norm(grad: torch.Tensor, max_norm: float | None) -> torch.Tensor:
+    """Scale each row of grad (B, D) down to at most max_norm (None: unchanged)."""
+    if max_norm is None:
+        return grad
+    norm = grad.norm(dim=-1, keepdim=True)
+    return grad * torch.clamp(max_norm / norm.clamp_min(1e-12), max=1.0)
