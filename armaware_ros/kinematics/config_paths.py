@@ -1,0 +1,34 @@
+"""Where the YAML configuration lives: the source tree's config/, or share/ when installed."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+
+def config_dir() -> Path:
+    """$ARMAWARE_CONFIG_DIR, else <repo>/config, else <prefix>/share/armaware_ros/config."""
+    env = os.environ.get("ARMAWARE_CONFIG_DIR")
+    if env:
+        return Path(env)
+    source_tree = Path(__file__).resolve().parents[2] / "config"
+    if source_tree.is_dir():
+        return source_tree
+    return Path(sys.prefix) / "share" / "armaware_ros" / "config"
+
+
+def find_config(kind: str, name_or_path: str | Path) -> Path:
+    """A named config (`ur5` -> config/<kind>/ur5.yaml) or an explicit YAML path."""
+    text = str(name_or_path)
+    if text.endswith((".yaml", ".yml")) or os.sep in text:
+        path = Path(text)
+        if not path.is_file():
+            raise FileNotFoundError(f"{kind} config file does not exist: {path}")
+        return path
+    folder = config_dir() / kind
+    path = folder / f"{text}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in folder.glob("*.yaml") if not p.stem.endswith("_spheres"))
+        raise ValueError(f"unknown {kind[:-1] if kind.endswith('s') else kind} '{text}'; known: {known}")
+    return path

@@ -1,0 +1,40 @@
+"""The hand carried by the arm: its joint tree and sphere model, in the hand's base frame."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from armaware_ros.kinematics.pose_checks import check_joints
+from armaware_ros.kinematics.spheres import SphereModel, load_sphere_model
+from armaware_ros.kinematics.tree import KinematicTree
+from armaware_ros.kinematics.urdf import load_urdf
+
+
+class HandModel:
+    def __init__(self, config: dict, config_file: Path):
+        for key in ("urdf", "base_link", "joint_names", "open_pose", "spheres"):
+            if key not in config:
+                raise ValueError(f"{config_file}: hand section lacks '{key}'")
+        self.name = config.get("name", "hand")
+        self.urdf_spec = config["urdf"]
+        self.urdf = load_urdf(self.urdf_spec)
+        self.base_link = config["base_link"]
+        self.tree = KinematicTree(self.urdf, self.base_link, self.urdf.subtree(self.base_link), config["joint_names"])
+        self.open_pose = torch.tensor(config["open_pose"], dtype=torch.float64)
+        check_joints(self.open_pose, self.tree.dof, f"{config_file}: hand open_pose")
+        self.sphere_file = (config_file.parent / config["spheres"]).resolve()
+        self.spheres: SphereModel = load_sphere_model(self.sphere_file, self.tree.frame_names)
+
+    @property
+    def dof(self) -> int:
+        return self.tree.dof
+
+    def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64) -> torch.Tensor:
+        """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None."""
+        if q_hand is None:
+            q_hand = self.open_pose
+        q_hand = q_hand.to(dtype)
+        check_joints(q_hand, self.dof, "hand joints")
+        return self.spheres.world_centres(self.tree.forward(q_hand))

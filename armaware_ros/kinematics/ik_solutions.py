@@ -1,0 +1,61 @@
+"""The IK solution set Q(x) that every solver returns, and helpers on joint angles."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+
+@dataclass
+class IkSolutions:
+    """K candidate configurations per pose, in a fixed solver-defined order.
+
+    q: (B, K, dof) joint angles. Unreachable poses still get a configuration per branch
+       (the solver's nearest approximation), so downstream costs stay finite.
+    exact: (B, K) the solver reached the pose (closed-form arguments were in range, or
+       the numeric residual is below tolerance).
+    within_limits: (B, K) every joint inside its limits.
+    """
+
+    q: torch.Tensor
+    exact: torch.Tensor
+    within_limits: torch.Tensor
+
+    @property
+    def valid(self) -> torch.Tensor:
+        return self.exact & self.within_limits
+
+
+def wrap_to_pi(q: torch.Tensor) -> torch.Tensor:
+    """Angles to [-pi, pi)."""
+    return torch.remainder(q + math.pi, 2.0 * math.pi) - math.pi
+
+
+def within_limits(q: torch.Tensor, lower: torch.Tensor, upper: torch.Tensor, tol: float = 1e-9) -> torch.Tensor:
+    lower, upper = lower.to(q), upper.to(q)
+    return ((q >= lower - tol) & (q <= upper + tol)).all(dim=-1)
+
+
+def shift_toward(q: torch.Tensor, q_ref: torch.Tensor, lower: torch.Tensor, upper: torch.Tensor) -> torch.Tensor:
+    """Per joint, add the multiple of 2*pi that brings q closest to q_ref while staying in limits.
+
+    Revolute joints of arms like the UR5 span [-2pi, 2pi]; the same pose has two joint
+    values there and joint proximity must compare against the nearer one.
+    """
+    lower, upper = lower.to(q), upper.to(q)
+    shifted = q + 2.0 * math.pi * torch.round((q_ref - q) / (2.0 * math.pi))
+    ok = (shifted >= lower) & (shifted <= upper)
+    return torch.where(ok, shifted, q)
+
+
+def fit_into_limits(q: torch.Tensor, lower: torch.Tensor, upper: torch.Tensor) -> torch.Tensor:
+    """Per joint, the representative q + 2*pi*k (k in -1, 0, 1) that lies inside the limits, if any."""
+    lower, upper = lower.to(q), upper.to(q)
+    out = q
+    for k in (1.0, -1.0):
+        shifted = q + 2.0 * math.pi * k
+        inside = (out >= lower) & (out <= upper)
+        out = torch.where(~inside & (shifted >= lower) & (shifted <= upper), shifted, out)
+    return out
