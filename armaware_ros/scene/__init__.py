@@ -1,0 +1,1 @@
+"""Obstacle geometry: analytic and mesh signed distance fields, scene files."""
