@@ -111,7 +111,9 @@ def validate_transform(T) -> torch.Tensor:
 def resample_cloud(points: torch.Tensor, count: int) -> torch.Tensor:
     """Exactly `count` points: farthest-point subset, or cyclic repetition if fewer."""
     n = points.shape[0]
-    if n >= count:
+    if n == count:
+        return points
+    if n > count:
         return points[farthest_point_sample(points.unsqueeze(0), count)[0]]
     return points[torch.arange(count) % n]
 
@@ -127,7 +129,7 @@ class GraspSampler:
     def timesteps(self) -> list[int]:
         return [int(t) for t in self.scheduler.timesteps]
 
-    @torch.inference_mode()
+    @torch.no_grad()
     def prepare(self, cloud, cloud_to_model=None) -> CloudConditioning:
         pts = validate_cloud(cloud)
         M = validate_transform(cloud_to_model)
@@ -141,7 +143,7 @@ class GraspSampler:
         gen = seed if isinstance(seed, torch.Generator) else torch.Generator().manual_seed(int(seed))
         return torch.randn(num_grasps, 9, generator=gen)
 
-    @torch.inference_mode()
+    @torch.no_grad()
     def predict_noise(self, cond: CloudConditioning, x_t: torch.Tensor, timestep: int) -> torch.Tensor:
         return self.model.denoiser(x_t, timestep, cond.feature)
 
@@ -149,7 +151,7 @@ class GraspSampler:
         """One DDIM step; the output carries x_{t-1}, x0_hat, abar_t, abar_prev and beta_t."""
         return self.scheduler.step(self.predict_noise(cond, x_t, timestep), timestep, x_t)
 
-    @torch.inference_mode()
+    @torch.no_grad()
     def finish(
         self, cond: CloudConditioning, x0: torch.Tensor, frame: Literal["model", "cloud"] = "model"
     ) -> GraspSamples:

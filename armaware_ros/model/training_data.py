@@ -12,6 +12,8 @@ used in arm base frames with any yaw.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,13 +58,26 @@ def yaw_matrices(angles: torch.Tensor) -> torch.Tensor:
     return R
 
 
-def render_clouds(manifest, object_ids: list[str], views: int, points: int, seed: int) -> dict[str, np.ndarray]:
-    """Partial clouds of a few objects only, rendered with the dataset's depth camera and the
+CLOUD_CACHE = Path(__file__).resolve().parents[2] / ".cache" / "training" / "clouds"
+
+
+def render_clouds(
+    manifest, object_ids: list[str], views: int, points: int, seed: int, cache_dir: Path | None = CLOUD_CACHE
+) -> dict[str, np.ndarray]:
+    """Partial clouds of some objects only, rendered with the dataset's depth camera and the
     same per-object random stream as `dataset.partial_clouds` (which renders a whole split):
-    used for small subsets such as the tiny test run."""
+    used while the dataset is still being synthesized and for small subsets (the tiny test
+    run). Cached by (objects, views, points, seed, camera version) when cache_dir is set."""
     from armaware_ros.data import dataset
     from armaware_ros.sim.depth_camera import DepthCamera
 
+    key_src = json.dumps([manifest.version, sorted(object_ids), views, points, seed, DepthCamera.VERSION])
+    path = None
+    if cache_dir is not None:
+        path = Path(cache_dir) / f"{hashlib.sha1(key_src.encode()).hexdigest()[:16]}.npz"
+        if path.is_file():
+            with np.load(path) as z:
+                return {k: z[k] for k in z.files}
     camera = DepthCamera()
     wanted = set(object_ids)
     out = {}
@@ -70,6 +85,11 @@ def render_clouds(manifest, object_ids: list[str], views: int, points: int, seed
         if entry.id in wanted:
             rng = np.random.default_rng([seed, k])
             out[entry.id] = camera.random_views(dataset.object_mesh(entry), rng, views, points)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez_compressed(tmp, **out)
+        tmp.replace(path)
     return out
 
 
