@@ -39,6 +39,7 @@ class TrainConfig:
     data_root: str = "data/grasps"
     views: int = 8
     cloud_points: int = 512
+    camera_resolution: list[int] | None = None  # [width, height]; None: the camera's 640 x 480
     max_objects: int | None = None
     val_fraction: float = 0.05
     seed: int = 0
@@ -154,6 +155,7 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
     data = GraspTrainingData.load(
         cfg.data_root, "train", cfg.views, cfg.cloud_points, model_cfg.input_points,
         model_cfg.translation_scale, seed=cfg.seed, max_objects=cfg.max_objects,
+        resolution=tuple(cfg.camera_resolution) if cfg.camera_resolution else None, progress=progress,
     )
     data.compute_grouping(GraspModel(model_cfg).encoder)
     fit_objs, val_objs = split_objects(len(data.object_ids), cfg.val_fraction, cfg.seed)

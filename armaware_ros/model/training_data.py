@@ -1,7 +1,7 @@
 """Training batches for the grasp model, built from the grasp dataset (armaware_ros.data).
 
-Per object: V partial clouds from the simulated depth camera (the dataset loader renders
-and caches them), resampled to the encoder's input size by farthest-point sampling, and
+Per object: V partial clouds from the dataset's simulated depth camera (rendered here per
+object and cached under .cache/training/clouds/, see `render_clouds`), resampled to the encoder's input size by farthest-point sampling, and
 its grasps (wrist pose in the table frame, target hand joints, success label). A batch
 draws C objects, one random view each, and for each object K successful grasps (for the
 diffusion loss and the joint regressor) and K_e grasps with balanced labels (for the
@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from armaware_ros.geometry.pose_vector import pose7_to_matrix
 from armaware_ros.model.encoder import Grouping, PointCloudEncoder, farthest_point_sample
@@ -62,35 +63,69 @@ CLOUD_CACHE = Path(__file__).resolve().parents[2] / ".cache" / "training" / "clo
 
 
 def render_clouds(
-    manifest, object_ids: list[str], views: int, points: int, seed: int, cache_dir: Path | None = CLOUD_CACHE
+    manifest,
+    object_ids: list[str],
+    views: int,
+    points: int,
+    seed: int,
+    resolution: tuple[int, int] | None = None,
+    cache_dir: Path | None = CLOUD_CACHE,
+    progress: bool = False,
 ) -> dict[str, np.ndarray]:
-    """Partial clouds of some objects only, rendered with the dataset's depth camera and the
-    same per-object random stream as `dataset.partial_clouds` (which renders a whole split):
-    used while the dataset is still being synthesized and for small subsets (the tiny test
-    run). Cached by (objects, views, points, seed, camera version) when cache_dir is set."""
-    from armaware_ros.data import dataset
-    from armaware_ros.sim.depth_camera import DepthCamera
+    """Partial clouds of the given objects, rendered with the dataset's depth camera and the
+    same per-object random stream as `dataset.partial_clouds`, cached per object.
 
-    key_src = json.dumps([manifest.version, sorted(object_ids), views, points, seed, DepthCamera.VERSION])
-    path = None
-    if cache_dir is not None:
-        path = Path(cache_dir) / f"{hashlib.sha1(key_src.encode()).hexdigest()[:16]}.npz"
-        if path.is_file():
-            with np.load(path) as z:
-                return {k: z[k] for k in z.files}
-    camera = DepthCamera()
-    wanted = set(object_ids)
+    `dataset.partial_clouds` renders and caches a whole split at once; training renders per
+    object instead so that it can start on the first shard of a dataset still being
+    synthesized and add objects later. `resolution` (width, height) may lower the camera's
+    pixel count (default 640 x 480) to render faster: the clouds are resampled to `points`
+    by farthest-point sampling anyway, and the per-point noise model is unchanged.
+    """
+    from armaware_ros.data import dataset
+    from armaware_ros.sim.depth_camera import CameraOptions, DepthCamera
+
+    options = CameraOptions() if resolution is None else CameraOptions(width=resolution[0], height=resolution[1])
+    camera = DepthCamera(options)
+    key = hashlib.sha1(json.dumps([views, points, seed, DepthCamera.VERSION, options.__dict__]).encode())
+    index = {e.id: k for k, e in enumerate(manifest.objects)}
     out = {}
-    for k, entry in enumerate(manifest.objects):
-        if entry.id in wanted:
-            rng = np.random.default_rng([seed, k])
-            out[entry.id] = camera.random_views(dataset.object_mesh(entry), rng, views, points)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, **out)
-        tmp.replace(path)
+    for oid in tqdm(object_ids, desc="render partial clouds", disable=not progress, dynamic_ncols=True):
+        k = index[oid]
+        entry = manifest.objects[k]
+        entry_key = hashlib.sha1(key.digest() + json.dumps(entry.to_json()).encode()).hexdigest()[:12]
+        path = None if cache_dir is None else Path(cache_dir) / f"{manifest.version}_{oid}_{entry_key}.npy"
+        if path is not None and path.is_file():
+            out[oid] = np.load(path)
+            continue
+        rng = np.random.default_rng([seed, k])
+        out[oid] = camera.random_views(dataset.object_mesh(entry), rng, views, points)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(path.stem + ".tmp.npy")
+            np.save(tmp, out[oid])
+            tmp.replace(path)
     return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Pre-render (cache) the training clouds of a split: python -m armaware_ros.model.training_data."""
+    import argparse
+
+    from armaware_ros.data import dataset
+
+    p = argparse.ArgumentParser(description=main.__doc__)
+    p.add_argument("--data", default="data/grasps")
+    p.add_argument("--split", default="train")
+    p.add_argument("--views", type=int, default=8)
+    p.add_argument("--points", type=int, default=512)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resolution", type=int, nargs=2, default=None, metavar=("W", "H"))
+    args = p.parse_args(argv)
+    manifest = dataset.load_manifest(args.data)
+    ids = [e.id for e in manifest.split(args.split)]
+    render_clouds(manifest, ids, args.views, args.points, args.seed,
+                  tuple(args.resolution) if args.resolution else None, progress=True)
+    return 0
 
 
 class GraspTrainingData:
@@ -132,6 +167,8 @@ class GraspTrainingData:
         seed: int = 0,
         max_objects: int | None = None,
         object_ids: list[str] | None = None,
+        resolution: tuple[int, int] | None = None,
+        progress: bool = False,
     ) -> GraspTrainingData:
         """Load a split through the dataset loader; optionally only some / the first objects."""
         from armaware_ros.data import dataset  # the dataset package owns the file format
@@ -149,10 +186,7 @@ class GraspTrainingData:
             keep_ids = keep_ids[:max_objects]
         if not keep_ids:
             raise ValueError(f"split '{split}' of {root} has no object with grasps (of those asked for)")
-        if len(keep_ids) == len(manifest.split(split)):
-            clouds_by_id = dataset.partial_clouds(root, split, views=views, points=cloud_points, seed=seed)
-        else:
-            clouds_by_id = render_clouds(manifest, keep_ids, views, cloud_points, seed)
+        clouds_by_id = render_clouds(manifest, keep_ids, views, cloud_points, seed, resolution, progress=progress)
         remap = np.full(len(all_ids), -1, dtype=np.int64)
         for new, oid in enumerate(keep_ids):
             remap[all_ids.index(oid)] = new
@@ -242,3 +276,7 @@ class GraspTrainingData:
             eval_joints=self.joints[eval_idx],
             eval_label=torch.stack(labels),
         )
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -5,6 +5,7 @@
 data_root: data/grasps
 views: 8             # partial clouds per object, rendered and cached by the dataset loader
 cloud_points: 512    # points per cloud = the encoder's input size
+camera_resolution: [320, 240]  # a quarter of the camera's pixels: 4x faster to render, same clouds after FPS
 val_fraction: 0.05   # training objects held out for validation losses (never the test split)
 seed: 0
 steps: 10000

@@ -2,6 +2,7 @@
 # test overrides run_dir / output to a temporary folder.
 data_root: data/grasps
 views: 2
+camera_resolution: [320, 240]
 cloud_points: 512
 max_objects: 3
 val_fraction: 0.0
