@@ -115,6 +115,9 @@ class SamplingContext:
                 grad_twist = palm_point_nullspace(grad_twist, self.cond.normalizer.to_matrix(v).double(),
                                                   self.palm_point)
             g = twist_to_vector_gradient(grad_twist, v, self.cond.normalizer)
+            # A degenerate 6-D rotation (Gram-Schmidt of near-parallel vectors) has no finite
+            # gradient: such candidates get no guidance in this step rather than NaNs.
+            g = torch.where(torch.isfinite(g).all(dim=-1, keepdim=True), g, torch.zeros_like(g))
             return clip_norm(g, self.options.gradient_clip)
 
     # ---- the shared evaluation protocol -------------------------------------------------

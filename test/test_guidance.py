@@ -1,0 +1,187 @@
+"""The guided sampler: closed-form gradients, options, reproducibility, and guided FR > RS FR.
+
+Uses the real arm / scene / sampler code and a grasp model trained in seconds on a
+synthetic approach distribution (armaware_ros.evaluation.synthetic_model), so that it runs
+before the shipped weights exist.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from armaware_ros.evaluation.synthetic_model import box_cloud, synthetic_grasp_model
+from armaware_ros.guidance import ArmAwareSampler, load_sampler_options
+from armaware_ros.guidance.arm_value import ArmConstraints, CostWeights
+from armaware_ros.guidance.pose_gradient import palm_point_nullspace, twist_to_vector_gradient
+from armaware_ros.kinematics.arm import load_arm
+from armaware_ros.model.normalization import PoseNormalizer
+from armaware_ros.scene.scene_file import load_scene
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return load_arm("ur5")
+
+
+@pytest.fixture(scope="module")
+def corridor_sampler(ur5):
+    return ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
+
+
+def _perturb(x: torch.Tensor, xi: torch.Tensor) -> torch.Tensor:
+    """(Exp(w) R, p + v) for twists xi = (v, w)."""
+    from pytorch_kinematics import transforms as pkt
+
+    out = x.clone()
+    out[:, :3, :3] = pkt.so3_exp_map(xi[:, 3:]) @ x[:, :3, :3]
+    out[:, :3, 3] = x[:, :3, 3] + xi[:, :3]
+    return out
+
+
+def test_options_defaults_overrides_and_errors():
+    o = load_sampler_options()
+    assert o.num_inference_steps == 10 and o.gradient_at == "x0"
+    assert load_sampler_options(kappa=50.0).kappa == 50.0
+    with pytest.raises(ValueError, match="unknown sampler option"):
+        load_sampler_options(kapa=1.0)
+    with pytest.raises(ValueError, match="alpha"):
+        o.replace(alpha=1.5)
+    with pytest.raises(ValueError, match="gradient_at"):
+        o.replace(gradient_at="noise")
+
+
+def test_closed_form_gradient_matches_finite_differences(ur5):
+    """Collision + joint terms at reachable poses, tiny damping: grad g equals dg/dxi."""
+    scene = load_scene("s1_corridor")
+    c = ArmConstraints(ur5, scene, hand_spheres=True)
+    gen = torch.Generator().manual_seed(3)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.2 * torch.randn(
+        24, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.tensor(3.0), kappa=30.0, lambda_q=1e-5, lambda_s=0.5)
+    val = c.evaluate(x, w, q_cur=q_cur, q_ref=q_cur, gradient=True)
+    eps = 1e-4  # the scene SDF is evaluated in float32
+    fd = torch.zeros(x.shape[0], 6, dtype=torch.float64)
+    same = torch.ones(x.shape[0], dtype=torch.bool)
+    for i in range(6):
+        xi = torch.zeros(x.shape[0], 6, dtype=torch.float64)
+        xi[:, i] = eps
+        hi = c.evaluate(_perturb(x, xi), w, q_cur=q_cur, q_ref=q_cur, gradient=False)
+        lo = c.evaluate(_perturb(x, -xi), w, q_cur=q_cur, q_ref=q_cur, gradient=False)
+        same &= (hi.branch == val.branch) & (lo.branch == val.branch)
+        fd[:, i] = (hi.f - lo.f) / (2 * eps)
+    assert same.sum() >= 12
+    err = (val.grad_twist[same] - fd[same]).norm(dim=-1)
+    scale = fd[same].norm(dim=-1).clamp_min(1e-3)
+    rel = err / scale
+    # The min over spheres is not smooth where the closest sphere changes: allow a few such poses.
+    assert float((rel < 2e-3).double().mean()) >= 0.9, rel
+
+
+def test_reach_gradient_points_back_into_the_workspace(ur5):
+    c = ArmConstraints(ur5, load_scene("b_boundary"), hand_spheres=False)
+    x = ur5.wrist_pose(ur5.home.expand(4, 6).clone())
+    x[:, 0, 3] = torch.tensor([1.3, 1.5, 1.7, 2.0])  # far beyond the UR5's reach along x
+    val = c.evaluate(x, CostWeights(lambda_c=torch.tensor(1.0), use_collision=False), gradient=True)
+    assert bool((val.reach_error_m > 0.3).all())
+    assert bool((val.grad_twist[:, 0] > 0).all())  # descending moves the pose back toward the base
+
+
+def test_twist_to_vector_gradient_matches_finite_differences():
+    gen = torch.Generator().manual_seed(0)
+    v = torch.randn(8, 9, generator=gen, dtype=torch.float64)
+    norm = PoseNormalizer(torch.tensor([0.5, 0.0, 0.1], dtype=torch.float64), 0.1)
+    T0 = norm.to_matrix(v)
+    g = torch.randn(8, 6, generator=gen, dtype=torch.float64)
+    from pytorch_kinematics import transforms as pkt
+
+    def h(vv):  # the first-order function whose twist gradient at T0 is g
+        T = norm.to_matrix(vv)
+        rot = pkt.matrix_to_axis_angle(T[:, :3, :3] @ T0[:, :3, :3].transpose(-1, -2))
+        return (g[:, :3] * T[:, :3, 3]).sum(-1) + (g[:, 3:] * rot).sum(-1)
+
+    analytic = twist_to_vector_gradient(g, v, norm)
+    eps = 1e-6
+    for i in range(9):
+        dv = torch.zeros_like(v)
+        dv[:, i] = eps
+        fd = (h(v + dv) - h(v - dv)) / (2 * eps)
+        assert torch.allclose(analytic[:, i], fd, atol=1e-6)
+
+
+def test_nullspace_projection_keeps_the_palm_point_fixed(ur5):
+    gen = torch.Generator().manual_seed(1)
+    x = ur5.wrist_pose(ur5.home + 0.3 * torch.randn(5, 6, generator=gen, dtype=torch.float64))
+    palm = torch.tensor([0.0111, 0.0, -0.035], dtype=torch.float64)
+    g = torch.randn(5, 6, generator=gen, dtype=torch.float64)
+    p = palm_point_nullspace(g, x, palm)
+    r = x[:, :3, :3] @ palm
+    point_velocity = p[:, :3] + torch.linalg.cross(p[:, 3:], r)
+    assert float(point_velocity.abs().max()) < 1e-12
+    assert float((p - g).norm()) > 1e-3
+
+
+def test_guided_feasible_rate_beats_rejection_sampling(corridor_sampler):
+    guided, rs = [], []
+    for k, centre in enumerate([(0.55, 0.0, 0.05), (0.6, 0.02, 0.05)]):
+        cloud = box_cloud(centre, seed=k)
+        guided.append(corridor_sampler.sample(cloud, num_candidates=64, seed=k, method="guided").feasible.mean())
+        rs.append(corridor_sampler.sample(cloud, num_candidates=64, seed=k, method="rs").feasible.mean())
+    assert np.mean(guided) > np.mean(rs) + 0.05, (guided, rs)
+
+
+def test_same_seed_same_result_and_seed_matters(corridor_sampler):
+    cloud = box_cloud((0.55, 0.0, 0.05))
+    a = corridor_sampler.sample(cloud, num_candidates=16, seed=5)
+    b = corridor_sampler.sample(cloud, num_candidates=16, seed=5)
+    c = corridor_sampler.sample(cloud, num_candidates=16, seed=6)
+    np.testing.assert_array_equal(a.wrist_poses, b.wrist_poses)
+    np.testing.assert_array_equal(a.arm_joints, b.arm_joints)
+    assert not np.allclose(a.wrist_poses, c.wrist_poses)
+
+
+@pytest.mark.parametrize("change", [
+    {"gradient_at": "xt"}, {"nullspace_projection": True}, {"gradient_clip": 1.0}, {"lambda_c_init": 20.0},
+    {"eta_lambda": 0.0}, {"alpha": 0.9}, {"kappa": 20.0}, {"lambda_q": 0.5}, {"num_ik_solutions": 2},
+    {"num_inference_steps": 5}, {"use_collision": False}, {"use_reach": False}, {"hand_spheres": False},
+])
+def test_every_option_changes_the_result(corridor_sampler, change):
+    cloud = box_cloud((0.57, 0.0, 0.05))
+    base = corridor_sampler.sample(cloud, num_candidates=16, seed=2)
+    other = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=change)
+    assert not np.allclose(base.pose_vectors, other.pose_vectors), change
+
+
+def test_joint_proximity_options_change_the_result(corridor_sampler):
+    cloud = box_cloud((0.57, 0.0, 0.05))
+    q_cur = np.array([0.0, -1.2, 1.9, -0.7, 1.5708, 0.0])
+    on = corridor_sampler.sample(cloud, q_cur=q_cur, num_candidates=16, seed=2, options={"lambda_s": 5.0})
+    off = corridor_sampler.sample(cloud, q_cur=q_cur, num_candidates=16, seed=2, options={"use_joint": False})
+    assert not np.allclose(on.pose_vectors, off.pose_vectors)
+    assert on.f_joint.mean() < off.f_joint.mean()
+
+
+def test_history_records_the_losses_and_guidance_reduces_collision(corridor_sampler):
+    cloud = box_cloud((0.55, 0.0, 0.05))
+    g = corridor_sampler.sample(cloud, num_candidates=32, seed=1, record_history=True)
+    r = corridor_sampler.sample(cloud, num_candidates=32, seed=1, method="rs", record_history=True)
+    for res in (g, r):
+        assert res.history["f_colli"].shape == (10, 32)
+        assert list(res.history["timestep"]) == corridor_sampler.grasp_sampler(10).timesteps
+    assert g.history["f_colli"][-1].mean() < r.history["f_colli"][-1].mean()
+    assert bool((np.diff(g.history["lambda_c"], axis=0) >= 0).all())
+
+
+def test_bad_inputs_raise(corridor_sampler):
+    cloud = box_cloud((0.55, 0.0, 0.05))
+    with pytest.raises(ValueError, match="unknown sampling method"):
+        corridor_sampler.sample(cloud, method="magic")
+    with pytest.raises(ValueError, match="q_cur"):
+        corridor_sampler.sample(cloud, q_cur=[0.0, 1.0])
+    with pytest.raises(ValueError, match="num_candidates"):
+        corridor_sampler.sample(cloud, num_candidates=0)
