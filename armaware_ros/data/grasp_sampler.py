@@ -6,7 +6,8 @@ A candidate is made in three steps:
    the palm normal is aimed along -n, tilted by a little noise and leaned toward top-down
    by a random amount (the palm is about 10 cm square: side approaches low on an object
    hit the table), the hand is rotated about
-   that approach axis by a uniform angle, and placed so that a point `standoff` in front of
+   that approach axis by a uniform angle (redrawn while the fingers would point down more
+   steeply than `min_finger_z`), and placed so that a point `standoff` in front of
    the palm centre (shifted along the finger axis) lies on p; if the open pre-shape
    penetrates the object, the hand backs off along the approach in `backoff_step`s; if it
    penetrates the table, another rotation is tried (up to `rotation_tries`).
@@ -43,7 +44,8 @@ class SamplerOptions:
     preshape_penetration: float = 0.001  # m
     down_bias: float = 1.0  # a uniform [0, down_bias] downward component is added to -n
     max_approach_z: float = 0.2  # approaches from below the object (pointing up) are skipped
-    rotation_tries: int = 8  # rotations about the approach axis tried per surface point
+    min_finger_z: float = -0.3  # lowest z-component of the finger axis drawn
+    rotation_tries: int = 4  # rotations about the approach axis tried per surface point
     backoff_step: float = 0.005  # m, the hand backs off along the approach until clear
     backoff_steps: int = 10
     min_fingers: int = 2  # fingers (thumb included) touching the object after closing
@@ -101,8 +103,11 @@ class GraspSampler:
         u = _cross(approach, helper)
         u /= np.sqrt(u @ u)
         v = _cross(approach, u)
-        angle = rng.uniform(0, 2 * np.pi)
-        finger = np.cos(angle) * u + np.sin(angle) * v
+        for _ in range(16):  # fingers pointing into the table never clear it: redraw those
+            angle = rng.uniform(0, 2 * np.pi)
+            finger = np.cos(angle) * u + np.sin(angle) * v
+            if finger[2] >= o.min_finger_z:
+                break
         # R maps hand-frame vectors to the table frame: R @ palm_normal = approach, R @ finger_axis = finger.
         R = np.column_stack([approach, finger, _cross(finger, approach)]) @ self._hand_basis_t
         standoff = rng.uniform(*o.standoff)
@@ -136,14 +141,19 @@ class GraspSampler:
         cfg = w.hand.config
         o = self.options
         wrist_pose = wrist_pose.copy()
+        w.reset(wrist_pose, preshape, full=False)
+        previous_table = np.inf
         for k in range(o.backoff_steps + 1):
-            w.reset(wrist_pose, preshape, full=False)
+            if k:
+                w.move_hand(wrist_pose)
             pen_obj, pen_table = w.penetration()
             if max(pen_obj, pen_table) <= o.preshape_penetration:
                 break
-            table_stuck = pen_table > o.preshape_penetration and approach is not None and approach[2] >= 0
+            # backing off along the approach must lift the hand off the table, or it is hopeless
+            table_stuck = pen_table > o.preshape_penetration and pen_table >= previous_table - 1e-4
             if approach is None or table_stuck or k == o.backoff_steps:
-                return None  # backing off does not lift the hand off the table
+                return None
+            previous_table = pen_table
             wrist_pose[:3] -= o.backoff_step * approach
         q = preshape.copy()
         step = self.options.close_step * cfg.closing_direction

@@ -57,8 +57,14 @@ def _grasp_check(hand: str):
     return _WORKER_CHECK[hand]
 
 
-def synthesize_object(entry_json: dict, index: int, seed: int, hand: str, per_object: dict) -> dict:
-    """Sample and check grasps on one object. Returns arrays (numpy) and statistics."""
+def synthesize_object(entry_json: dict, index: int, seed: int, hand: str, per_object: dict,
+                      previous: dict | None = None) -> dict:
+    """Sample and check grasps on one object. Returns arrays (numpy) and statistics.
+
+    Sampling goes in rounds until the object has `target_successes` successes or
+    `max_candidates` checked candidates. `previous` (an earlier result for the same object)
+    continues its random stream where it stopped, so raising the targets and resuming gives
+    exactly what one run with the higher targets gives."""
     from armaware_ros.data.grasp_sampler import GraspSampler
     from armaware_ros.data.objects import convex_parts, table_mesh
 
@@ -70,13 +76,19 @@ def synthesize_object(entry_json: dict, index: int, seed: int, hand: str, per_ob
     sampler = GraspSampler(world, table_mesh(entry))
     rng = np.random.default_rng([seed, index])
     poses, pre, target, success, reasons = [], [], [], [], []
-    check_cpu = 0.0
-    rounds = 0
+    check_cpu, rounds, cpu_before, exhausted = 0.0, 0, 0.0, False
+    if previous is not None:
+        rng.bit_generator.state = json.loads(str(previous["rng_state"]))
+        poses, pre, target = (list(previous[k]) for k in ("wrist_pose", "pregrasp_joints", "hand_joints"))
+        success, reasons = list(previous["success"]), list(previous["reason"])
+        check_cpu, rounds = float(previous["check_cpu_s"]), int(previous["rounds"])
+        cpu_before = float(previous["cpu_s"])
     while sum(success) < po.target_successes and len(success) < po.max_candidates:
         rounds += 1
         batch = min(po.batch, po.max_candidates - len(success))
         candidates = sampler.sample(rng, batch, max_tries=po.max_tries_per_batch)
         if not candidates:
+            exhausted = True
             break
         for c in candidates:
             # The dataset stores float32: judge exactly what is stored.
@@ -99,9 +111,11 @@ def synthesize_object(entry_json: dict, index: int, seed: int, hand: str, per_ob
         "hand_joints": np.asarray(target, np.float32).reshape(-1, dof),
         "success": np.asarray(success, bool),
         "reason": np.asarray(reasons, dtype="U24"),
-        "cpu_s": time.process_time() - t0,
+        "cpu_s": cpu_before + time.process_time() - t0,
         "check_cpu_s": check_cpu,
         "rounds": rounds,
+        "exhausted": exhausted,
+        "rng_state": json.dumps(rng.bit_generator.state),
     }
 
 
@@ -274,9 +288,18 @@ def synthesize(config: dict, out: Path, work: Path, workers: int = 1, ray_addres
     order = np.random.default_rng([int(config["seed"]), 7]).permutation(selected).tolist()
     if limit_objects is not None:
         order = order[:limit_objects]
-    done_ids = {p.stem for p in (work / "objects").glob("*.npz") if not p.name.startswith(".")}
-    jobs = [(entries[k].to_json(), k, int(config["seed"]), config["hand"], config["per_object"])
-            for k in order if entries[k].id not in done_ids]
+    po = PerObject(**config["per_object"])
+    jobs = []
+    for k in order:
+        args = (entries[k].to_json(), k, int(config["seed"]), config["hand"], config["per_object"])
+        path = work / "objects" / f"{entries[k].id}.npz"
+        if not path.is_file():
+            jobs.append(args)
+            continue
+        previous = _load_object(path)
+        n, ok = len(previous["success"]), int(previous["success"].sum())
+        if ok < po.target_successes and n < po.max_candidates and not bool(previous["exhausted"]):
+            jobs.append(args + (previous,))  # the targets were raised: continue this object
     log(f"{len(order) - len(jobs)} of {len(order)} objects already done; {len(jobs)} to go")
     progress = Progress(len(order), len(order) - len(jobs))
     pack_every = int(config.get("pack_every", 25))

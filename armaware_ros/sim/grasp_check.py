@@ -18,6 +18,9 @@ qy, qz, qw]) and target hand joints. The check (parameters in config/grasp_check
    `max_rotation_deg` of its post-closing pose relative to the hand (the hand's base is
    fixed, so relative to the table frame as well), sampled every pull_time / 5.
 
+A simulation that diverges (MuJoCo's bad-qacc / qpos / qvel warnings, after which it
+silently resets the state) fails the grasp ("unstable").
+
 Deterministic: every check starts from mj_resetData and a fixed input, so the same input
 gives the same verdict.
 """
@@ -74,7 +77,8 @@ class GraspCheckConfig:
 @dataclass
 class CheckResult:
     success: bool
-    reason: str  # "success" | "penetration_object" | "penetration_table" | "knocked_away" | "slipped_<dir>"
+    # "success" | "penetration_object" | "penetration_table" | "knocked_away" | "slipped_<dir>" | "unstable"
+    reason: str
     pregrasp_joints: np.ndarray
     target_joints: np.ndarray
     closed_joints: np.ndarray  # finger joints after closing (before the pulls)
@@ -141,6 +145,8 @@ class GraspCheck:
         n_close = int(round(cfg.close_time / m.opt.timestep))
         n_pull = int(round(cfg.pull_time / m.opt.timestep))
         mujoco.mj_step(m, d, n_close)
+        if world.unstable():
+            return result(False, "unstable")
         closed = d.qpos[world.finger_qpos].copy()
         p0, q0 = world.object_pose()
         if np.linalg.norm(p0 - start_pos) > cfg.max_closing_displacement:
@@ -166,6 +172,8 @@ class GraspCheck:
                     steps = min(chunk, n_pull - done)
                     mujoco.mj_step(m, d, steps)
                     done += steps
+                    if world.unstable():
+                        return result(False, "unstable", closed, worst_t, worst_r)
                     t = float(np.linalg.norm(d.qpos[world.object_qpos:world.object_qpos + 3] - p0))
                     r = _quat_angle_deg(d.qpos[world.object_qpos + 3:world.object_qpos + 7], q0)
                     worst_t, worst_r = max(worst_t, t), max(worst_r, r)

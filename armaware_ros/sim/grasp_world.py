@@ -156,6 +156,20 @@ class GraspWorld:
             mujoco.mj_kinematics(m, d)
             mujoco.mj_collision(m, d)
 
+    def move_hand(self, wrist_pose7) -> None:
+        """Move the hand's base only (kinematics + collision detection, no dynamics)."""
+        pos, quat = pose7_to_pos_quat_wxyz(wrist_pose7)
+        self.data.mocap_pos[self.hand_mocap] = pos
+        self.data.mocap_quat[self.hand_mocap] = quat
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+
+    def unstable(self) -> bool:
+        """True if MuJoCo flagged a diverging simulation (it then resets the state silently)."""
+        w = self.data.warning
+        return bool(w[mujoco.mjtWarning.mjWARN_BADQACC].number or w[mujoco.mjtWarning.mjWARN_BADQPOS].number
+                    or w[mujoco.mjtWarning.mjWARN_BADQVEL].number)
+
     def set_table(self, enabled: bool) -> None:
         self.model.geom_contype[self.table_geom] = 1 if enabled else 0
         self.model.geom_conaffinity[self.table_geom] = 2 if enabled else 0

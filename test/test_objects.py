@@ -1,0 +1,41 @@
+"""The object set: a disjoint, seeded split, and meshes that load and are watertight."""
+
+import numpy as np
+
+from armaware_ros.data.dataset import DEFAULT_ROOT, load_grasps, load_manifest, object_mesh
+from armaware_ros.data.objects import convex_parts
+
+
+def test_split_is_disjoint():
+    manifest = load_manifest(DEFAULT_ROOT)
+    ids = [o.id for o in manifest.objects]
+    assert len(ids) == len(set(ids)), "duplicate object ids"
+    train = {o.id for o in manifest.objects if o.split == "train"}
+    test = {o.id for o in manifest.objects if o.split == "test"}
+    assert train and test and not train & test
+    assert train | test == set(ids)
+    for split in ("train", "test"):
+        grasps = load_grasps(DEFAULT_ROOT, split)
+        splits = {manifest.objects[k].split for k in np.unique(grasps.object_index)}
+        assert splits <= {split}
+
+
+def test_every_manifest_mesh_loads_and_is_watertight():
+    # All objects (about 760; a few seconds): each mesh loads, is watertight, rests on the
+    # table (lowest point at z = 0, centred at x = y = 0) and is in the graspable size range.
+    manifest = load_manifest(DEFAULT_ROOT)
+    for entry in manifest.objects:
+        mesh = object_mesh(entry)
+        assert mesh.is_watertight, entry.id
+        lo, hi = mesh.bounds
+        assert abs(lo[2]) < 1e-6, entry.id
+        assert np.allclose((lo[:2] + hi[:2]) / 2, 0.0, atol=1e-6), entry.id
+        assert 0.03 <= mesh.extents.max() <= 0.201, (entry.id, mesh.extents)
+
+
+def test_convex_parts_cover_the_mesh():
+    manifest = load_manifest(DEFAULT_ROOT)
+    for entry in manifest.objects[:20]:
+        mesh = object_mesh(entry)
+        parts = convex_parts(entry)
+        assert sum(len(p) for p in parts) == len(mesh.vertices), entry.id
