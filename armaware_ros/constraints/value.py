@@ -1,0 +1,168 @@
+"""Value g(x) = min over the IK set of f(x, q), the optimal q*, and the closed-form gradient.
+
+    f(x, q) = lambda_c [alpha f_reach + (1 - alpha) f_colli] + lambda_s f_joint
+    q*      = argmin_{q in Q(x)} f(x, q)      (over the configurations inside the joint
+              limits when a pose has any, else over all of Q(x))
+    grad g  = df/dx + (J_l^+)^T df/dq,   J_l^+ = (J^T J + lambda_q^2 I)^-1 J^T
+
+Everything is batched over B poses and K IK solutions. The gradient is a twist covector
+in the convention of armaware_ros.geometry.twist (v = wrist-origin velocity, w = angular
+velocity, both in the arm base frame); `ConstraintResult.pose_vector_gradient` converts
+it to the 9-D pose vector of armaware_ros.geometry.pose_vector.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from armaware_ros.constraints import costs
+from armaware_ros.constraints.robot_spheres import RobotSpheres
+from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
+from armaware_ros.kinematics.arm import ArmModel
+from armaware_ros.kinematics.ik_solutions import IkSolutions
+from armaware_ros.kinematics.pose_checks import check_joints, check_poses
+from armaware_ros.scene.scene import Scene
+
+
+@dataclass
+class ConstraintWeights:
+    alpha: float = 0.5  # reach vs collision inside the hard-constraint term
+    kappa: float = 50.0  # softplus sharpness (1/m)
+    lambda_s: float = 0.1  # joint-proximity weight
+    lambda_q: float = 0.01  # damping of the pseudo-inverse
+    w_rot: float = 0.01  # m^2 per unit (1 - cos theta): 0.1 m of position ~ 1 rad of rotation
+
+    def __post_init__(self):
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f"alpha must lie in [0, 1], got {self.alpha}")
+        for name in ("kappa", "lambda_q", "w_rot"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.lambda_s < 0:
+            raise ValueError(f"lambda_s must be >= 0, got {self.lambda_s}")
+
+
+@dataclass
+class ConstraintResult:
+    x: torch.Tensor  # (B, 4, 4) wrist poses
+    solutions: IkSolutions  # Q(x): q (B, K, dof)
+    f: torch.Tensor  # (B, K)
+    f_reach: torch.Tensor  # (B, K)
+    f_colli: torch.Tensor  # (B, K)
+    f_joint: torch.Tensor  # (B, K)
+    clearance: torch.Tensor  # (B, K) d: smallest sphere SDF value (m, negative = penetration)
+    best: torch.Tensor  # (B,) index of q* in the solution set
+    q_star: torch.Tensor  # (B, dof)
+    g: torch.Tensor  # (B,) f(x, q*)
+    f_c: torch.Tensor  # (B,) alpha f_reach + (1 - alpha) f_colli at q*, for the lambda_c update
+    position_error: torch.Tensor  # (B,) |p_fk(q*) - p_x| (m)
+    rotation_error: torch.Tensor  # (B,) angle of R_fk(q*) R_x^T (rad)
+    closest_sphere: torch.Tensor | None = None  # (B,) index into RobotSpheres of the sphere giving d at q*
+    grad_twist: torch.Tensor | None = None  # (B, 6) grad g as a twist covector
+
+    def pose_vector_gradient(self, v: torch.Tensor) -> torch.Tensor:
+        """grad g w.r.t. the 9-D pose vector v (B, 9) of the same poses."""
+        if self.grad_twist is None:
+            raise ValueError("the gradient was not computed (evaluate(..., with_gradient=True))")
+        return twist_gradient_to_pose_vector(self.grad_twist.to(v), v)
+
+    @property
+    def within_limits(self) -> torch.Tensor:
+        return self.solutions.within_limits.gather(1, self.best[:, None]).squeeze(1)
+
+
+class ArmConstraint:
+    def __init__(self, arm: ArmModel, scene: Scene, weights: ConstraintWeights | None = None):
+        self.arm, self.scene = arm, scene
+        self.weights = weights or ConstraintWeights()
+        self.spheres = RobotSpheres(arm)
+
+    # ------------------------------------------------------------------ costs
+    def clearance(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Smallest sphere clearance (...), index of that sphere (...), all centres (..., S, 3)."""
+        centres = self.spheres.world_centres(fk, hand_local)
+        sdf = self.scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:-1])
+        d, arg = (sdf - self.spheres.radius.to(sdf)).min(dim=-1)
+        return d, arg, centres
+
+    def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
+              lambda_c: torch.Tensor) -> dict[str, torch.Tensor]:
+        """f and its parts for x (B, 4, 4) and q (B, K, dof); differentiable in x and q."""
+        w = self.weights
+        fk = self.arm.fk(q)
+        wf = self.arm.wrist_frame
+        e, one_minus_cos = costs.reach_error(fk.R[..., wf, :, :], fk.p[..., wf, :], x.unsqueeze(1))
+        f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
+        d, arg, centres = self.clearance(fk, hand_local)
+        f_colli = costs.collision_cost(d, w.kappa)
+        f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
+        lc = lambda_c.unsqueeze(1)
+        f_c = w.alpha * f_reach + (1.0 - w.alpha) * f_colli
+        return dict(f=lc * f_c + w.lambda_s * f_joint, f_c=f_c, f_reach=f_reach, f_colli=f_colli, f_joint=f_joint,
+                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, centres=centres, fk=fk)
+
+    # ------------------------------------------------------------------ value and gradient
+    def evaluate(self, x: torch.Tensor, q_cur: torch.Tensor, lambda_c: float | torch.Tensor = 1.0,
+                 q_hand: torch.Tensor | None = None, with_gradient: bool = True,
+                 solutions: IkSolutions | None = None) -> ConstraintResult:
+        """x (B, 4, 4) wrist poses in the arm base frame; q_cur (dof,) or (B, dof);
+        q_hand (B, hand dof) or None for the hand's open pose; lambda_c scalar or (B,)."""
+        check_poses(x, "wrist poses")
+        B, dtype = x.shape[0], x.dtype
+        check_joints(q_cur, self.arm.dof, "q_cur")
+        q_cur = q_cur.to(x).expand(B, self.arm.dof)
+        lambda_c = torch.as_tensor(lambda_c, dtype=dtype).expand(B)
+        hand_local = self.spheres.hand_centres(q_hand, dtype)
+        if solutions is None:
+            solutions = self.arm.ik(x, q_ref=q_cur)
+        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c)
+
+        # q*: prefer configurations inside the joint limits.
+        penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
+                              torch.inf, 0.0).to(dtype)
+        best = (c["f"] + penalty).argmin(dim=1)
+        pick = best[:, None]
+        q_star = solutions.q.to(dtype).gather(1, pick[..., None].expand(-1, 1, self.arm.dof)).squeeze(1)
+        e_star = c["e"].gather(1, pick[..., None].expand(-1, 1, 6)).squeeze(1)
+        omc = c["one_minus_cos"].gather(1, pick).squeeze(1)
+        result = ConstraintResult(
+            x=x, solutions=solutions, f=c["f"], f_reach=c["f_reach"], f_colli=c["f_colli"], f_joint=c["f_joint"],
+            clearance=c["d"], best=best, q_star=q_star, g=c["f"].gather(1, pick).squeeze(1),
+            f_c=c["f_c"].gather(1, pick).squeeze(1), position_error=e_star[:, :3].norm(dim=-1),
+            rotation_error=torch.acos((1.0 - omc).clamp(-1.0, 1.0)),
+            closest_sphere=c["sphere"].gather(1, pick).squeeze(1),
+        )
+        if with_gradient:
+            d_star = c["d"].gather(1, pick).squeeze(1)
+            sphere = c["sphere"].gather(1, pick).squeeze(1)
+            S = c["centres"].shape[-2]
+            centre = c["centres"].gather(1, pick[..., None, None].expand(-1, 1, S, 3)).squeeze(1)
+            centre = centre.gather(1, sphere[:, None, None].expand(-1, 1, 3)).squeeze(1)
+            result.grad_twist = self.gradient(x, q_star, q_cur, e_star, d_star, sphere, centre, lambda_c)
+        return result
+
+    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, centre, lambda_c) -> torch.Tensor:
+        """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6)."""
+        w = self.weights
+        tree = self.arm.tree
+        fk = tree.forward(q_star)
+        J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
+        W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)
+        We = e_star * W
+        lc = lambda_c[:, None]
+        df_dx = -lc * w.alpha * We
+        # Collision: the clearance is that of the closest sphere; its centre moves with J_p.
+        _, normal = self.scene.distance_and_gradient(centre)
+        frame = self.spheres.frame[sphere]
+        J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
+        slope = costs.collision_cost_slope(d_star, w.kappa)
+        df_dq = (
+            lc * w.alpha * (J.transpose(1, 2) @ We.unsqueeze(-1)).squeeze(-1)
+            + lc * (1.0 - w.alpha) * slope[:, None] * (J_p.transpose(1, 2) @ normal.unsqueeze(-1)).squeeze(-1)
+            + w.lambda_s * (q_star - q_cur)
+        )
+        n = self.arm.dof
+        JtJ = J.transpose(1, 2) @ J + (w.lambda_q**2) * torch.eye(n, dtype=x.dtype)
+        return df_dx + (J @ torch.linalg.solve(JtJ, df_dq.unsqueeze(-1))).squeeze(-1)
