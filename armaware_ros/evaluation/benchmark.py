@@ -1,0 +1,361 @@
+"""The benchmark command: methods x held-out objects in one scene, with the paper's metrics.
+
+    python -m armaware_ros.evaluation.benchmark --arm ur5 --scene s1 --methods guided,rs,pd,psr \
+        --objects 200 --grasps-per-object 10 --seed 0 [--workers 2 | --ray-address auto]
+
+Objects: the test split of the grasp dataset's manifest (data/grasps), in manifest order.
+Per object k: a placement drawn from the scene's seeded distribution (seed, k), one partial
+cloud from the simulated depth camera, the same initial noise for every method (sampling
+seed = seed * 100003 + k), then per grasp: q* by the common protocol, MuJoCo collision
+verdict, reach verdict, and the execution check on the feasible grasps (GSR).
+
+A method spec is a method name with optional sampler overrides, e.g.
+`guided[use_reach=false]` (the "w/o reachability" ablation) or `guided[num_ik_solutions=2]`.
+
+Outputs: docs/results/bench_<arm>_<scene>.json (`command`, `objects`, `grasps_per_object`,
+`methods` -> {label: {CFR, RFR, FR, GSR, SR, OSR, AJP, ...}}, timings), a markdown table
+beside it (.md), a bar plot in docs/images/, and the per-object results under --work
+(.cache/bench/<arm>_<scene>_<tag>/), from which an interrupted run resumes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+RESULTS_DIR = REPO_ROOT / "docs" / "results"
+IMAGES_DIR = REPO_ROOT / "docs" / "images"
+METRIC_KEYS = ("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")
+
+
+# ---- method specs --------------------------------------------------------------------------
+def _parse_value(text: str):
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("null", "none"):
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def parse_method_spec(spec: str) -> tuple[str, str, dict]:
+    """'guided[use_reach=false,kappa=50]' -> (label, method, overrides)."""
+    from armaware_ros.guidance.guided_sampler import canonical_method
+
+    spec = spec.strip()
+    if "[" in spec:
+        if not spec.endswith("]"):
+            raise ValueError(f"method spec '{spec}': expected name[key=value,...]")
+        name, body = spec[:-1].split("[", 1)
+        overrides = {}
+        for item in filter(None, (s.strip() for s in body.split(","))):
+            if "=" not in item:
+                raise ValueError(f"method spec '{spec}': '{item}' is not key=value")
+            k, v = item.split("=", 1)
+            overrides[k.strip()] = _parse_value(v.strip())
+    else:
+        name, overrides = spec, {}
+    method = canonical_method(name)
+    from armaware_ros.guidance.options import load_sampler_options
+
+    load_sampler_options(**overrides)  # validates the keys and values now, not in a worker
+    return spec, method, overrides
+
+
+def split_methods(text: str) -> list[str]:
+    """Split on commas outside brackets."""
+    out, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch == "["
+        depth -= ch == "]"
+        if ch == "," and depth == 0:
+            out.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip():
+        out.append(cur)
+    return [s.strip() for s in out if s.strip()]
+
+
+# ---- per-object work (runs in workers) ------------------------------------------------------
+_STATE: dict = {}
+
+
+def _worker_state(task: dict):
+    key = (task["arm"], task["scene"], task["model"])
+    if _STATE.get("key") != key:
+        import torch
+
+        from armaware_ros.evaluation.bench_scene import load_bench_scene
+        from armaware_ros.evaluation.judges import CollisionJudge, GraspJudge
+        from armaware_ros.guidance import ArmAwareSampler
+        from armaware_ros.kinematics.arm import load_arm
+
+        torch.set_num_threads(int(task.get("threads", 1)))
+        if task["model"] == "synthetic":
+            from armaware_ros.evaluation.synthetic_model import synthetic_grasp_model
+
+            model = synthetic_grasp_model()
+        else:
+            from armaware_ros.model.weights import load_grasp_model
+
+            model = load_grasp_model(task["model"])
+        arm = load_arm(task["arm"])
+        bench = load_bench_scene(task["scene"])
+        _STATE.clear()
+        _STATE.update(key=key, arm=arm, bench=bench, sampler=ArmAwareSampler(model, arm, bench.scene),
+                      collision=CollisionJudge(arm, bench.scene), grasp=GraspJudge())
+    return _STATE
+
+
+def object_cloud(entry, placement: np.ndarray, rng: np.random.Generator, points: int = 2048) -> np.ndarray:
+    """One partial cloud of the object from the simulated depth camera, in the arm's base frame."""
+    from armaware_ros.data.dataset import object_mesh
+    from armaware_ros.sim.depth_camera import DepthCamera
+
+    cloud = DepthCamera().random_views(object_mesh(entry), rng, 1, points)[0].astype(np.float64)
+    return cloud @ placement[:3, :3].T + placement[:3, 3]
+
+
+def evaluate_object(task: dict) -> dict:
+    """All methods on one object. Returns {label: per-grasp arrays, 'meta': ...}."""
+    from armaware_ros.data.objects import ObjectEntry
+
+    st = _worker_state(task)
+    bench, sampler = st["bench"], st["sampler"]
+    entry = ObjectEntry.from_json(task["entry"])
+    k, seed = task["index"], task["seed"]
+    rng = np.random.default_rng([seed, k])
+    placement = bench.placement(rng)
+    cloud = object_cloud(entry, placement, rng)
+    q_cur = bench.reference_configuration(st["arm"].name)
+    out = {"meta": {"object": entry.id, "index": k, "placement": placement.tolist()}}
+    for label, method, overrides in task["methods"]:
+        start = time.perf_counter()
+        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=seed * 100003 + k,
+                             method=method, options=overrides or None)
+        sample_s = time.perf_counter() - start
+        cf = st["collision"].collision_free(res.arm_joints, res.hand_joints)
+        feasible = cf & res.reach_feasible
+        success = np.zeros(len(res), dtype=bool)
+        reasons = [""] * len(res)
+        if task["gsr"] and feasible.any():
+            idx = np.nonzero(feasible)[0]
+            ok, why = st["grasp"].success(entry, placement, res.wrist_poses[idx], res.hand_joints[idx])
+            success[idx] = ok
+            for i, w in zip(idx, why, strict=True):
+                reasons[i] = w
+        out[label] = {
+            "collision_free": cf.tolist(),
+            "collision_free_spheres": res.collision_free.tolist(),
+            "reach_feasible": res.reach_feasible.tolist(),
+            "success": success.tolist(),
+            "reasons": reasons,
+            "f_joint": res.f_joint.tolist(),
+            "scores": res.scores.tolist(),
+            "sample_s": sample_s,
+            "timings": res.timings,
+        }
+    return out
+
+
+# ---- orchestration --------------------------------------------------------------------------
+class Progress:
+    def __init__(self, total: int, done: int):
+        self.total, self.done, self.start, self.first = total, done, time.time(), done
+
+    def update(self, label: str) -> None:
+        self.done += 1
+        rate = (self.done - self.first) / max(time.time() - self.start, 1e-9)
+        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
+        print(f"[{self.done}/{self.total}] {label}  {rate * 60:.1f} objects/min  ETA {eta / 60:.1f} min",
+              file=sys.stderr, flush=True)
+
+
+def _run_local(tasks: list[dict], workers: int, on_result) -> None:
+    if workers <= 1:
+        for t in tasks:
+            on_result(t, evaluate_object(t))
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(evaluate_object, t): t for t in tasks}
+        for f in as_completed(futures):
+            on_result(futures[f], f.result())
+
+
+def _run_ray(tasks: list[dict], address: str, on_result) -> None:
+    import ray
+
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(evaluate_object)
+    pending = {remote.remote(t): t for t in tasks}
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for ref in ready:
+            on_result(pending.pop(ref), ray.get(ref))
+
+
+def aggregate(results: list[dict], labels: list[str], joint_proximity: bool) -> dict:
+    from armaware_ros.evaluation.metrics import GraspVerdicts, compute_metrics
+
+    methods = {}
+    for label in labels:
+        v = GraspVerdicts()
+        times, parts = [], {}
+        for r in results:
+            m = r[label]
+            v.add(r["meta"]["index"], m["collision_free"], m["collision_free_spheres"], m["reach_feasible"],
+                  m["success"], m["f_joint"])
+            times.append(m["sample_s"])
+            for k, s in m["timings"].items():
+                parts[k] = parts.get(k, 0.0) + s
+        metrics = compute_metrics(v, joint_proximity)
+        grasps = max(metrics["grasps"], 1)
+        metrics["sample_s_per_object"] = float(np.mean(times)) if times else None
+        metrics["ms_per_grasp"] = 1000.0 * float(np.sum(times)) / grasps
+        metrics["time_breakdown_ms_per_grasp"] = {k: 1000.0 * s / grasps for k, s in sorted(parts.items())}
+        methods[label] = metrics
+    return methods
+
+
+def markdown_table(report: dict) -> str:
+    lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
+             f"`{report['command']}`", "",
+             f"{report['objects']} objects x {report['grasps_per_object']} grasps, model: {report['model']}", "",
+             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
+             "| sphere/MuJoCo disagree | ms/grasp |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def fmt(x, digits=2):
+        return "-" if x is None else f"{x:.{digits}f}"
+
+    for label, m in report["methods"].items():
+        lines.append(f"| {label} | {fmt(m['CFR'])} | {fmt(m['RFR'])} | {fmt(m['FR'])} | {fmt(m['GSR'])} | "
+                     f"{fmt(m['SR'])} | {fmt(m['OSR'])} | {fmt(m['AJP'], 4)} | {fmt(m['CFR_spheres'])} | "
+                     f"{fmt(m['sphere_disagreement_pct'])} | {fmt(m['ms_per_grasp'], 1)} |")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="armaware-bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--arm", default="ur5")
+    p.add_argument("--scene", default="s1", help="s1, s2, s3, s4, b, r, or a scene name / path")
+    p.add_argument("--methods", default="guided,rs,pd,psr", help="comma-separated method specs")
+    p.add_argument("--objects", type=int, default=200)
+    p.add_argument("--grasps-per-object", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--weights", default=None, help="grasp-model weights (default: models/grasp_model.pt)")
+    p.add_argument("--synthetic-model", action="store_true",
+                   help="use the synthetic test model (smoke runs only; never for reported numbers)")
+    p.add_argument("--dataset", default=str(REPO_ROOT / "data" / "grasps"))
+    p.add_argument("--split", default="test")
+    p.add_argument("--no-gsr", action="store_true", help="skip the execution check (GSR, SR, OSR become 0)")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--ray-address", default=None)
+    p.add_argument("--threads", type=int, default=1, help="torch threads per worker")
+    p.add_argument("--tag", default="default", help="names the resumable work folder")
+    p.add_argument("--work", default=None, help="work folder (default .cache/bench/<arm>_<scene>_<tag>)")
+    p.add_argument("--out", default=None, help="JSON path (default docs/results/bench_<arm>_<scene>.json)")
+    p.add_argument("--images", default=str(IMAGES_DIR))
+    p.add_argument("--no-plot", action="store_true")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from armaware_ros.data.dataset import load_manifest
+    from armaware_ros.evaluation.bench_scene import load_bench_scene
+
+    argv_list = sys.argv[1:] if argv is None else argv
+    command = "python -m armaware_ros.evaluation.benchmark " + " ".join(shlex.quote(a) for a in argv_list)
+    methods = [parse_method_spec(s) for s in split_methods(args.methods)]
+    labels = [m[0] for m in methods]
+    if len(set(labels)) != len(labels):
+        raise SystemExit(f"duplicate method specs in {labels}")
+    bench = load_bench_scene(args.scene)
+    if args.synthetic_model:
+        model = "synthetic"
+    else:
+        from armaware_ros.model.weights import default_weights_path
+
+        model = str(Path(args.weights) if args.weights else default_weights_path())
+        if not Path(model).is_file():
+            raise SystemExit(f"grasp-model weights not found: {model} "
+                             "(train them, or --synthetic-model for a smoke run)")
+    entries = load_manifest(args.dataset).split(args.split)[: args.objects]
+    if not entries:
+        raise SystemExit(f"no '{args.split}' objects in {args.dataset}")
+    short = bench.name.split("_")[0]
+    work = Path(args.work) if args.work else REPO_ROOT / ".cache" / "bench" / f"{args.arm}_{short}_{args.tag}"
+    work.mkdir(parents=True, exist_ok=True)
+    tasks, results = [], []
+    for k, e in enumerate(entries):
+        path = work / f"object_{k:04d}.json"
+        if path.is_file():
+            r = json.loads(path.read_text())
+            if all(lbl in r for lbl in labels) and r["meta"]["object"] == e.id:
+                results.append(r)
+                continue
+        tasks.append({"arm": args.arm, "scene": args.scene, "model": model, "threads": args.threads,
+                      "methods": methods, "entry": e.to_json(), "index": k, "seed": args.seed,
+                      "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path)})
+    progress = Progress(len(entries), len(results))
+
+    def on_result(task, result):
+        tmp = Path(task["path"] + ".tmp")
+        tmp.write_text(json.dumps(result))
+        tmp.replace(task["path"])
+        results.append(result)
+        progress.update(result["meta"]["object"])
+
+    if tasks:
+        if args.ray_address:
+            _run_ray(tasks, args.ray_address, on_result)
+        else:
+            _run_local(tasks, args.workers, on_result)
+    results.sort(key=lambda r: r["meta"]["index"])
+    joint = bench.reference_configuration(args.arm) is not None
+    report = {
+        "command": command,
+        "arm": args.arm,
+        "scene": bench.name,
+        "objects": len(results),
+        "grasps_per_object": args.grasps_per_object,
+        "seed": args.seed,
+        "model": model if model == "synthetic" else os.path.relpath(model, REPO_ROOT),
+        "gsr": not args.no_gsr,
+        "methods": aggregate(results, labels, joint),
+    }
+    out = Path(args.out) if args.out else RESULTS_DIR / f"bench_{args.arm}_{short}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    out.with_suffix(".md").write_text(markdown_table(report))
+    if not args.no_plot:
+        from armaware_ros.evaluation.plots import plot_metric_bars
+
+        plot_metric_bars(report, Path(args.images) / f"{out.stem}.png")
+    print(markdown_table(report))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

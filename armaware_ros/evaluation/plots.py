@@ -1,0 +1,108 @@
+"""PNG figures from the benchmark's JSON files and from sampling histories (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+BAR_METRICS = ("CFR", "RFR", "FR", "GSR", "SR", "OSR")
+
+
+def plot_metric_bars(report: dict, path: str | Path) -> Path:
+    """Grouped bars: one group per metric, one bar per method (percent)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    labels = list(report["methods"])
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.4 * len(BAR_METRICS) * max(1, len(labels)) / 3), 3.6))
+    width = 0.8 / max(1, len(labels))
+    xs = np.arange(len(BAR_METRICS))
+    for i, label in enumerate(labels):
+        m = report["methods"][label]
+        vals = [m.get(k) if m.get(k) is not None else 0.0 for k in BAR_METRICS]
+        bars = ax.bar(xs + (i - (len(labels) - 1) / 2) * width, vals, width, label=label)
+        for b, v in zip(bars, vals, strict=True):
+            ax.text(b.get_x() + b.get_width() / 2, v + 1, f"{v:.0f}", ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(xs, BAR_METRICS)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("%")
+    ax.set_title(f"{report['arm']} in {report['scene']}: {report['objects']} objects x "
+                 f"{report['grasps_per_object']} grasps ({report['model']})", fontsize=9)
+    ax.legend(fontsize=7, ncol=min(4, len(labels)))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_loss_curves(histories: dict[str, dict], path: str | Path, title: str = "") -> Path:
+    """Constraint losses at q* over the denoising steps (the paper's case-study panels).
+
+    histories: {method label: SampleResult.history}; each loss is averaged over the
+    candidates and normalized by its largest value over all methods."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    keys = [k for k in ("f_colli", "f_reach", "f_joint") if any(k in h for h in histories.values())]
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.0), squeeze=False)
+    for ax, key in zip(axes[0], keys, strict=True):
+        peak = max(float(np.max(h[key].mean(axis=1))) for h in histories.values()) or 1.0
+        for label, h in histories.items():
+            steps = np.arange(1, h[key].shape[0] + 1)
+            ax.plot(steps, h[key].mean(axis=1) / peak, marker="o", ms=3, label=label)
+        ax.set_xlabel("denoising step (T_N ... 1)")
+        ax.set_title(f"normalized {key}", fontsize=9)
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_sweep(rows: list[dict], parameter: str, path: str | Path, metrics=("FR", "GSR", "SR", "OSR"),
+               title: str = "") -> Path:
+    """Metrics against one swept parameter: rows = [{parameter: value, metric: pct, ...}]."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = sorted(rows, key=lambda r: r[parameter])
+    xs = [r[parameter] for r in rows]
+    fig, ax = plt.subplots(figsize=(4.2, 3.0))
+    for m in metrics:
+        ax.plot(xs, [r.get(m) if r.get(m) is not None else np.nan for r in rows], marker="o", label=m)
+    ax.set_xlabel(parameter)
+    ax.set_ylabel("%")
+    if all(isinstance(x, (int, float)) and x > 0 for x in xs) and max(xs) / max(min(xs), 1e-12) > 20:
+        ax.set_xscale("log")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_heatmap(grid: np.ndarray, rows: list, cols: list, row_name: str, col_name: str, path: str | Path,
+                 title: str = "") -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(4.2, 3.4))
+    im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=100)
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", color="w", fontsize=8)
+    ax.set_xticks(range(len(cols)), [str(c) for c in cols])
+    ax.set_yticks(range(len(rows)), [str(r) for r in rows])
+    ax.set_xlabel(col_name)
+    ax.set_ylabel(row_name)
+    ax.set_title(title, fontsize=9)
+    fig.colorbar(im, ax=ax, label="%")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,40 @@
+"""The benchmark command end to end on 2 objects: JSON, markdown table, plot, resume."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from armaware_ros.evaluation.benchmark import main, parse_method_spec, split_methods
+
+
+def test_method_specs():
+    assert split_methods("guided,rs,guided[use_reach=false,kappa=50]") == [
+        "guided", "rs", "guided[use_reach=false,kappa=50]"]
+    label, method, overrides = parse_method_spec("guided[use_reach=false,kappa=50,gradient_clip=null]")
+    assert method == "guided" and overrides == {"use_reach": False, "kappa": 50, "gradient_clip": None}
+    assert parse_method_spec("rejection")[1] == "rs"
+    with pytest.raises(ValueError, match="unknown sampler option"):
+        parse_method_spec("guided[kapa=1]")
+
+
+def test_two_object_run_writes_json_table_and_plot_and_resumes(tmp_path, capsys):
+    out = tmp_path / "bench_ur5_s2.json"
+    args = ["--arm", "ur5", "--scene", "s2", "--methods", "guided,rs", "--objects", "2", "--grasps-per-object", "4",
+            "--synthetic-model", "--work", str(tmp_path / "work"), "--out", str(out), "--images", str(tmp_path)]
+    assert main(args) == 0
+    report = json.loads(out.read_text())
+    assert report["objects"] == 2 and report["grasps_per_object"] == 4
+    assert report["command"].startswith("python -m armaware_ros.evaluation.benchmark --arm ur5 --scene s2")
+    for label in ("guided", "rs"):
+        m = report["methods"][label]
+        assert set(("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")) <= set(m)
+        assert 0 <= m["FR"] <= 100 and m["grasps"] == 8
+    assert (tmp_path / "bench_ur5_s2.md").read_text().count("| guided |") == 1
+    assert (tmp_path / "bench_ur5_s2.png").stat().st_size > 1000
+    assert len(list((tmp_path / "work").glob("object_*.json"))) == 2
+    capsys.readouterr()
+    assert main(args) == 0  # resumes: nothing left to compute
+    assert "[" not in capsys.readouterr().err
+    assert json.loads(out.read_text())["methods"] == report["methods"]
