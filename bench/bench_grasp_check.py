@@ -45,7 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         world = check.make_world(convex_parts(manifest.objects[int(k)]))
         for i in rows:
             t = time.process_time()
-            result = check.check(world, grasps.wrist_pose[i].astype(np.float64), grasps.hand_joints[i].astype(np.float64))
+            pose, joints = grasps.wrist_pose[i].astype(np.float64), grasps.hand_joints[i].astype(np.float64)
+            result = check.check(world, pose, joints)
             dt = (time.process_time() - t) * 1e3
             times.append(dt)
             if result.success:

@@ -1,6 +1,7 @@
 """The object set: a disjoint, seeded split, and meshes that load and are watertight."""
 
 import numpy as np
+import trimesh
 
 from armaware_ros.data.dataset import DEFAULT_ROOT, load_grasps, load_manifest, object_mesh
 from armaware_ros.data.objects import convex_parts
@@ -34,8 +35,13 @@ def test_every_manifest_mesh_loads_and_is_watertight():
 
 
 def test_convex_parts_cover_the_mesh():
+    # MuJoCo collides each part as its convex hull: the parts must span the mesh and be convex.
     manifest = load_manifest(DEFAULT_ROOT)
     for entry in manifest.objects[:20]:
         mesh = object_mesh(entry)
         parts = convex_parts(entry)
-        assert sum(len(p) for p in parts) == len(mesh.vertices), entry.id
+        allv = np.concatenate(parts)
+        np.testing.assert_allclose(allv.min(0), mesh.bounds[0], atol=1e-6, err_msg=entry.id)
+        np.testing.assert_allclose(allv.max(0), mesh.bounds[1], atol=1e-6, err_msg=entry.id)
+        hull_volume = sum(trimesh.convex.convex_hull(p).volume for p in parts)
+        assert hull_volume <= 1.02 * sum(c.volume for c in mesh.split(only_watertight=False)), entry.id
