@@ -66,7 +66,8 @@ def test_closed_form_gradient_matches_autograd_of_the_composed_function(constrai
     xi = torch.zeros(24, 6, dtype=torch.float64, requires_grad=True)
     q = r.q_star + (J_pinv @ xi.unsqueeze(-1)).squeeze(-1)
     hand = constraint.spheres.hand_centres(None, torch.float64)
-    f = constraint.costs(first_order_twist(x, xi), q[:, None], q_cur.expand(24, n), hand, lam)["f"][:, 0]
+    f = constraint.costs(first_order_twist(x, xi), q[:, None], q_cur.expand(24, n), hand, lam, brute_force=True)
+    f = f["f"][:, 0]
     assert torch.allclose(f.detach(), r.g, atol=1e-12)
     (auto,) = torch.autograd.grad(f.sum(), xi)
     assert torch.allclose(r.grad_twist, auto, atol=1e-9, rtol=1e-7)
@@ -144,9 +145,29 @@ def test_pose_vector_gradient_matches_autograd_through_the_pose_vector(constrain
         [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], dim=1)], dim=1)
     q = r.q_star + (J_pinv @ xi.unsqueeze(-1)).squeeze(-1)
     hand = constraint.spheres.hand_centres(None, torch.float64)
-    f = constraint.costs(x2, q[:, None], arm.home.expand(8, arm.dof), hand, torch.ones(8, dtype=torch.float64))
+    f = constraint.costs(x2, q[:, None], arm.home.expand(8, arm.dof), hand, torch.ones(8, dtype=torch.float64),
+                         brute_force=True)
     (auto,) = torch.autograd.grad(f["f"].sum(), dv)
     assert torch.allclose(grad_v, auto, atol=1e-8, rtol=1e-6)
+
+
+@pytest.mark.parametrize("cap", [None, float("inf")])
+def test_grouped_clearance_equals_the_brute_force_minimum(constraint, cap):
+    arm = constraint.arm
+    x = arm.wrist_pose(arm.home + 0.6 * torch.randn(200, arm.dof, dtype=torch.float64))
+    fk = arm.fk(arm.ik(x).q)
+    q_hand = arm.hand.open_pose + 0.4 * torch.rand(200, arm.hand.dof, dtype=torch.float64)
+    for hand in (constraint.spheres.hand_centres(None, torch.float64), arm.hand.sphere_centres(q_hand)):
+        constraint.weights.clearance_cap = cap
+        try:
+            d, s = constraint.clearance(fk, hand)
+            d_ref, s_ref = constraint.clearance_brute_force(fk, hand)
+        finally:
+            constraint.weights.clearance_cap = None
+        assert torch.allclose(d, d_ref, rtol=0, atol=1e-12)
+        below = d_ref < constraint.weights.cap
+        assert below.float().mean() > 0.2
+        assert torch.equal(s[below], s_ref[below])
 
 
 def test_hand_joints_move_the_hand_spheres(constraint):

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import torch
 
 from armaware_ros.constraints import costs
+from armaware_ros.constraints.clearance import GroupedClearance
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
@@ -33,6 +34,11 @@ class ConstraintWeights:
     lambda_s: float = 0.1  # joint-proximity weight
     lambda_q: float = 0.01  # damping of the pseudo-inverse
     w_rot: float = 0.01  # m^2 per unit (1 - cos theta): 0.1 m of position ~ 1 rad of rotation
+    clearance_cap: float | None = None  # clearances above it count as the cap; None: 20 / kappa
+
+    @property
+    def cap(self) -> float:
+        return 20.0 / self.kappa if self.clearance_cap is None else self.clearance_cap
 
     def __post_init__(self):
         if not 0.0 <= self.alpha <= 1.0:
@@ -78,30 +84,35 @@ class ArmConstraint:
         self.arm, self.scene = arm, scene
         self.weights = weights or ConstraintWeights()
         self.spheres = RobotSpheres(arm)
+        self.grouped = GroupedClearance(self.spheres)
 
     # ------------------------------------------------------------------ costs
-    def clearance(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Smallest sphere clearance (...), index of that sphere (...), all centres (..., S, 3)."""
+    def clearance(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Smallest sphere clearance min(d, cap) (B, K) and the sphere attaining it, by bounds."""
+        return self.grouped.query(self.scene, fk, hand_local, self.weights.cap)
+
+    def clearance_brute_force(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The same minimum over every sphere, differentiable (for tests and autograd)."""
         centres = self.spheres.world_centres(fk, hand_local)
         sdf = self.scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:-1])
         d, arg = (sdf - self.spheres.radius.to(sdf)).min(dim=-1)
-        return d, arg, centres
+        return d.clamp_max(self.weights.cap), arg
 
     def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
-              lambda_c: torch.Tensor) -> dict[str, torch.Tensor]:
-        """f and its parts for x (B, 4, 4) and q (B, K, dof); differentiable in x and q."""
+              lambda_c: torch.Tensor, brute_force: bool = False) -> dict[str, torch.Tensor]:
+        """f and its parts for x (B, 4, 4) and q (B, K, dof); with brute_force, differentiable in x and q."""
         w = self.weights
         fk = self.arm.fk(q)
         wf = self.arm.wrist_frame
         e, one_minus_cos = costs.reach_error(fk.R[..., wf, :, :], fk.p[..., wf, :], x.unsqueeze(1))
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
-        d, arg, centres = self.clearance(fk, hand_local)
+        d, arg = (self.clearance_brute_force if brute_force else self.clearance)(fk, hand_local)
         f_colli = costs.collision_cost(d, w.kappa)
         f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
         lc = lambda_c.unsqueeze(1)
         f_c = w.alpha * f_reach + (1.0 - w.alpha) * f_colli
         return dict(f=lc * f_c + w.lambda_s * f_joint, f_c=f_c, f_reach=f_reach, f_colli=f_colli, f_joint=f_joint,
-                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, centres=centres, fk=fk)
+                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, fk=fk)
 
     # ------------------------------------------------------------------ value and gradient
     def evaluate(self, x: torch.Tensor, q_cur: torch.Tensor, lambda_c: float | torch.Tensor = 1.0,
@@ -136,18 +147,16 @@ class ArmConstraint:
         )
         if with_gradient:
             d_star = c["d"].gather(1, pick).squeeze(1)
-            sphere = c["sphere"].gather(1, pick).squeeze(1)
-            S = c["centres"].shape[-2]
-            centre = c["centres"].gather(1, pick[..., None, None].expand(-1, 1, S, 3)).squeeze(1)
-            centre = centre.gather(1, sphere[:, None, None].expand(-1, 1, 3)).squeeze(1)
-            result.grad_twist = self.gradient(x, q_star, q_cur, e_star, d_star, sphere, centre, lambda_c)
+            result.grad_twist = self.gradient(x, q_star, q_cur, e_star, d_star, result.closest_sphere, hand_local,
+                                              lambda_c)
         return result
 
-    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, centre, lambda_c) -> torch.Tensor:
+    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c) -> torch.Tensor:
         """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6)."""
         w = self.weights
         tree = self.arm.tree
         fk = tree.forward(q_star)
+        centre = self.grouped.sphere_centre(fk, hand_local, sphere)
         J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
         W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)
         We = e_star * W
@@ -157,7 +166,8 @@ class ArmConstraint:
         _, normal = self.scene.distance_and_gradient(centre)
         frame = self.spheres.frame[sphere]
         J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
-        slope = costs.collision_cost_slope(d_star, w.kappa)
+        # At the cap the clearance is constant: no collision gradient (its true size is < e^-20).
+        slope = torch.where(d_star < w.cap, costs.collision_cost_slope(d_star, w.kappa), 0.0)
         df_dq = (
             lc * w.alpha * (J.transpose(1, 2) @ We.unsqueeze(-1)).squeeze(-1)
             + lc * (1.0 - w.alpha) * slope[:, None] * (J_p.transpose(1, 2) @ normal.unsqueeze(-1)).squeeze(-1)

@@ -82,6 +82,7 @@ class Scene:
                 group.params = [torch.tensor([o.radius for o in obs]), torch.tensor([o.length / 2.0 for o in obs])]
             self._groups[kind] = group
         self._meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh"]
+        self._stacked: dict = {}
 
     def __len__(self) -> int:
         return len(self.obstacles)
@@ -92,10 +93,23 @@ class Scene:
             return self
         return Scene(self.obstacles + list(extra), name=self.name, support=self.support)
 
-    def _eval_group(self, kind: str, group: _Group, p: torch.Tensor, grad: bool):
-        R, t = group.R.to(p), group.t.to(p)
-        local = torch.einsum("nmj,mji->nmi", p.unsqueeze(1) - t, R)  # R^T (p - t) per obstacle
-        params = [x.to(p) for x in group.params]
+    def _transform(self, p: torch.Tensor) -> torch.Tensor:
+        """Points (N, 3) in the frames of all primitive obstacles at once: (N, M, 3).
+
+        One GEMM, p @ [R_1 ... R_M] - [t_1^T R_1 ... t_M^T R_M], instead of M small products.
+        """
+        key = (p.dtype, p.device)
+        if key not in self._stacked:
+            R = torch.cat([g.R for g in self._groups.values()])  # (M, 3, 3)
+            t = torch.cat([g.t for g in self._groups.values()])  # (M, 3)
+            Rcat = R.permute(1, 0, 2).reshape(3, -1)  # column block m is R_m
+            offset = torch.einsum("mj,mji->mi", t, R).reshape(-1)
+            self._stacked[key] = (Rcat.to(p), offset.to(p))
+        Rcat, offset = self._stacked[key]
+        return (p @ Rcat - offset).reshape(p.shape[0], -1, 3)
+
+    def _eval_group(self, kind: str, group: _Group, local: torch.Tensor, grad: bool):
+        params = [x.to(local) for x in group.params]
         fn = {
             "box": primitives.box_sdf,
             "sphere": primitives.sphere_sdf,
@@ -105,7 +119,7 @@ class Scene:
         }[kind]
         d, g = fn(local, *params, grad=grad)
         if grad:
-            g = torch.einsum("mij,nmj->nmi", R, g)
+            g = torch.einsum("mij,nmj->nmi", group.R.to(local), g)
         return d, g
 
     def query(self, points: torch.Tensor, grad: bool = True) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
@@ -116,8 +130,12 @@ class Scene:
             inf = torch.full(points.shape[:1], float("inf"), dtype=points.dtype, device=points.device)
             return inf, (torch.zeros_like(points) if grad else None), torch.full_like(inf, -1, dtype=torch.long)
         ds, gs, idx = [], [], []
+        local = self._transform(points) if self._groups else None
+        start = 0
         for kind, group in self._groups.items():
-            d, g = self._eval_group(kind, group, points, grad)
+            m = len(group.ids)
+            d, g = self._eval_group(kind, group, local[:, start:start + m], grad)
+            start += m
             ds.append(d)
             gs.append(g)
             idx.extend(group.ids)
@@ -128,7 +146,7 @@ class Scene:
             ds.append(d[:, None])
             gs.append((g @ R.T)[:, None] if grad else None)
             idx.append(i)
-        d_all = torch.cat(ds, dim=1)
+        d_all = torch.cat(ds, dim=1) if len(ds) > 1 else ds[0]
         d, arg = d_all.min(dim=1)
         closest = torch.tensor(idx, device=points.device)[arg]
         if not grad:
