@@ -75,6 +75,17 @@ class FakeRobot:
         q = np.concatenate([self.arm_positions(), self.hand_positions()])
         return names, q, w.data.qvel[dofs].copy()
 
+    def object_pose(self) -> np.ndarray | None:
+        """4x4 pose of the object body (its table frame) in the base frame."""
+        if self.world.object_qpos is None:
+            return None
+        q = self.world.data.qpos[self.world.object_qpos:self.world.object_qpos + 7]
+        T = np.eye(4)
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, q[3:7])
+        T[:3, :3], T[:3, 3] = R.reshape(3, 3), q[:3]
+        return T
+
     def object_position(self) -> np.ndarray | None:
         if self.world.object_qpos is None:
             return None

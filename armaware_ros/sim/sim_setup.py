@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import trimesh
 
@@ -56,17 +58,28 @@ def object_pose_in_base(scene: Scene, xy, yaw: float) -> np.ndarray:
     return T
 
 
+@dataclass
+class PlacedObject:
+    entry: ObjectEntry
+    mesh_table: trimesh.Trimesh   # in the table frame: resting on z = 0, centred at x = y = 0
+    table_to_base: np.ndarray     # 4x4
+
+    def mesh_in_base(self) -> trimesh.Trimesh:
+        mesh = self.mesh_table.copy()
+        mesh.apply_transform(self.table_to_base)
+        return mesh
+
+
 def build_fake_robot(arm: str, scene: str, object_spec: str | None, xy=(0.5, 0.0), yaw: float = 0.0
-                     ) -> tuple[FakeRobot, trimesh.Trimesh | None]:
-    """The simulated robot and the object's mesh in the base frame (None without object)."""
+                     ) -> tuple[FakeRobot, PlacedObject | None]:
+    """The simulated robot and where its object is (None without object)."""
     arm_model = load_arm(arm)
     scene_model = load_scene(scene)
-    parts, mesh_base, pose = None, None, None
+    parts, placed = None, None
     if object_spec:
         entry = object_entry(object_spec)
-        pose = object_pose_in_base(scene_model, xy, yaw)
+        placed = PlacedObject(entry, table_mesh(entry), object_pose_in_base(scene_model, xy, yaw))
         parts = convex_parts(entry)
-        mesh_base = table_mesh(entry)
-        mesh_base.apply_transform(pose)
-    world = RobotWorld(arm_model, scene_model, object_parts=parts, object_pose=pose)
-    return FakeRobot(world), mesh_base
+    world = RobotWorld(arm_model, scene_model, object_parts=parts,
+                       object_pose=None if placed is None else placed.table_to_base)
+    return FakeRobot(world), placed
