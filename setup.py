@@ -35,6 +35,7 @@ setup(
     entry_points={
         "console_scripts": [
             "grasp_server = armaware_ros.nodes.grasp_server:main",
+            "fake_hardware = armaware_ros.nodes.fake_hardware:main",
             "armaware-client = armaware_ros.nodes.client:main",
         ],
     },
