@@ -24,6 +24,15 @@ class RankedGrasps:
     hand_joint_names: list[str]
     arm_joint_names: list[str]
     candidates: int = 0          # candidates sampled before ranking
+    arm_link_positions: np.ndarray | None = None  # (B, L, 3) link origins of q*, for visualization
+    num_feasible_total: int | None = None  # feasible among all candidates (not only the returned ones)
+
+    @property
+    def num_feasible(self) -> int:
+        """Feasible candidates among all sampled (falls back to the returned ones)."""
+        if self.num_feasible_total is not None:
+            return self.num_feasible_total
+        return int(np.count_nonzero(self.feasible))
 
     def __len__(self) -> int:
         return int(self.wrist_poses.shape[0])

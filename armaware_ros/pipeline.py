@@ -1,0 +1,76 @@
+"""GraspPipeline: cloud in base frame + scene + reference configuration -> ranked grasps.
+
+The one object the ROS nodes talk to; below it everything is batched torch / numpy:
+the arm-agnostic grasp model (armaware_ros.model), steered by the arm constraints
+(armaware_ros.guidance) of one arm (armaware_ros.kinematics) in one scene (armaware_ros.scene).
+
+Ranking: feasible candidates first (sphere-model collision free, IK reaches within
+tolerance, joints in limits), then by the evaluator's success probability.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from armaware_ros.grasp_request import GraspRequest
+from armaware_ros.grasp_result import RankedGrasps
+from armaware_ros.guidance.guided_sampler import ArmAwareSampler
+from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
+from armaware_ros.kinematics.arm import ArmModel, load_arm
+from armaware_ros.live_scene import LiveScene
+from armaware_ros.model.weights import load_grasp_model
+from armaware_ros.scene.scene import Scene
+from armaware_ros.scene.scene_file import load_scene
+
+
+class GraspPipeline:
+    def __init__(self, model, arm: ArmModel, scene: Scene, options: SamplerOptions):
+        self.model = model
+        self.arm = arm
+        self.scene = LiveScene(scene)
+        self.options = options
+        self._file_scene = scene
+        self._file_sampler = ArmAwareSampler(model, arm, scene, options)
+
+    @classmethod
+    def load(cls, arm: str, scene: str, weights: str = "", sampler_config: str = "") -> GraspPipeline:
+        """Everything from names or paths; a missing file raises FileNotFoundError naming it."""
+        return cls(load_grasp_model(weights or None), load_arm(arm), load_scene(scene),
+                   load_sampler_options(sampler_config or None))
+
+    @property
+    def arm_joint_names(self) -> list[str]:
+        return list(self.arm.joint_names)
+
+    def _sampler_for(self, scene: Scene) -> ArmAwareSampler:
+        if scene is self._file_scene:
+            return self._file_sampler
+        return ArmAwareSampler(self.model, self.arm, scene, self.options)
+
+    def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
+                 lambda_s: float = -1.0) -> RankedGrasps:
+        overrides: dict = {"use_joint": bool(request.use_joint_proximity)}
+        if steps:
+            overrides["num_inference_steps"] = int(steps)
+        if lambda_c >= 0:
+            overrides["lambda_c_init"] = float(lambda_c)
+        if lambda_s >= 0:
+            overrides["lambda_s"] = float(lambda_s)
+        q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
+        sampler = self._sampler_for(self.scene.compose(request.extra_obstacles))
+        res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
+                             num_candidates=request.num_candidates, seed=request.seed, method=request.method,
+                             options=overrides)
+        order = np.lexsort((-res.scores, ~res.feasible))[: request.num_grasps]
+        q_star = res.arm_joints[order]
+        joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)
+        links = self.arm.fk(torch.as_tensor(q_star, dtype=torch.float64)).p.numpy()
+        return RankedGrasps(
+            wrist_poses=res.wrist_poses[order], hand_joints=res.hand_joints[order], arm_joints=q_star,
+            scores=res.scores[order], min_clearance=res.min_clearance[order],
+            reach_error_m=res.reach_error_m[order], reach_error_rad=res.reach_error_rad[order],
+            joint_distance=joint_distance, feasible=res.feasible[order], ik_branch=res.ik_branch[order],
+            hand_joint_names=list(res.hand_joint_names), arm_joint_names=self.arm_joint_names,
+            candidates=len(res), arm_link_positions=links, num_feasible_total=int(res.feasible.sum()),
+        )

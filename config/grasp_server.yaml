@@ -1,0 +1,22 @@
+# grasp_server parameters (ros2 run armaware_ros grasp_server --ros-args --params-file <this>).
+# Without --params-file the node loads this file from the package's config folder.
+grasp_server:
+  ros__parameters:
+    arm: ur5                     # config/arms/<arm>.yaml
+    scene: s1_corridor           # config/scenes/<scene>.yaml
+    weights: ""                  # empty: shipped weights in models/
+    sampler_config: ""           # empty: config/sampler.yaml
+    base_frame: base
+    cloud_topic: /object_cloud
+    joint_states_topic: /joint_states
+    method: guided               # guided | rejection | projected | refine
+    num_candidates: 40           # the paper's real-world setting
+    num_grasps: 10
+    ddim_steps: 10
+    max_num_grasps: 1000
+    max_num_candidates: 4000
+    max_cloud_points: 1000000
+    lambda_c: -1.0               # < 0: take lambda_c from the sampler config
+    lambda_s: -1.0               # < 0: take lambda_s from the sampler config
+    regrasp_on_cloud: false
+    markers_max: 10
