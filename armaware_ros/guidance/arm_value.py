@@ -140,17 +140,19 @@ class ArmConstraints:
         BROAD_PHASE_M, else a lower bound above BROAD_PHASE_M (where f_colli and its gradient are
         below 1e-4 for kappa >= 50, and the collision verdict is 'free' either way)."""
         batch = centres.shape[:-2]
-        out = torch.empty(*batch, centres.shape[-2], dtype=centres.dtype)
-        mids = torch.stack([fk.R[..., f, :, :] @ mid.to(fk.R) + fk.p[..., f, :] for f, _, mid, _ in self._bounds],
-                           dim=-2)  # (..., L, 3)
+        mids = torch.stack([(fk.R[..., f, :, :] * mid.to(fk.R)).sum(-1) + fk.p[..., f, :]
+                            for f, _, mid, _ in self._bounds], dim=-2)  # (..., L, 3)
         bound = self.sphere_distance(mids) - torch.tensor([r for *_, r in self._bounds], dtype=centres.dtype)
+        near = bound < BROAD_PHASE_M  # (..., L)
+        if float(near.double().mean()) > 0.6:  # most links near obstacles: one query for all spheres
+            return self.sphere_distance(centres) - self._radius.to(centres.dtype)
+        out = torch.empty(*batch, centres.shape[-2], dtype=centres.dtype)
         for j, (_, idx, _, _) in enumerate(self._bounds):
-            lb = bound[..., j]
-            near = lb < BROAD_PHASE_M
-            block = lb[..., None].expand(*batch, idx.numel()).clone()
-            if near.any():
-                pts = centres[..., idx, :][near]  # (A, S_f, 3)
-                block[near] = self.sphere_distance(pts) - self._radius[idx].to(centres.dtype)
+            block = bound[..., j, None].expand(*batch, idx.numel()).clone()
+            nj = near[..., j]
+            if nj.any():
+                lo, hi = int(idx[0]), int(idx[-1]) + 1  # spheres are grouped by frame: idx is a range
+                block[nj] = self.sphere_distance(centres[..., lo:hi, :][nj]) - self._radius[lo:hi].to(centres.dtype)
             out[..., idx] = block
         return out
 

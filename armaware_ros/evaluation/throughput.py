@@ -1,0 +1,119 @@
+"""Sampling throughput: grasps per second of the guided sampler and of RS, and the breakdown.
+
+    python -m armaware_ros.evaluation.throughput --arms ur5,panda --scene s1 --candidates 1000 --steps 10
+
+1000 candidates, T_N = 10, all constraints on, one cloud in the scene, best of --repeats
+runs on --threads torch threads. ms per feasible grasp = time / (number of candidates the
+sphere / IK model calls feasible); ms per successful grasp divides that by GSR taken from
+the arm's benchmark JSON of the same scene (docs/results/bench_<arm>_<scene>.json) when it
+exists. Writes docs/results/throughput.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from armaware_ros.evaluation.bench_scene import load_bench_scene
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _model(weights: str | None, synthetic: bool):
+    if synthetic:
+        from armaware_ros.evaluation.synthetic_model import synthetic_grasp_model
+
+        return synthetic_grasp_model(), "synthetic"
+    from armaware_ros.model.weights import default_weights_path, load_grasp_model
+
+    path = Path(weights) if weights else default_weights_path()
+    return load_grasp_model(path), str(path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path)
+
+
+def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int) -> dict:
+    from armaware_ros.evaluation.synthetic_model import box_cloud
+    from armaware_ros.guidance import ArmAwareSampler
+
+    bench = load_bench_scene(scene)
+    sampler = ArmAwareSampler(model, arm, bench.scene, {"num_inference_steps": steps})
+    centre = (np.mean(bench.x_range), np.mean(bench.y_range), bench.support_height + 0.05)
+    cloud = box_cloud(centre, seed=seed)
+    q_cur = bench.reference_configuration(sampler.arm.name)
+    out = {}
+    for method in ("guided", "rs"):
+        best, res = None, None
+        for r in range(repeats):
+            start = time.perf_counter()
+            res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method)
+            dt = time.perf_counter() - start
+            if best is None or dt < best:
+                best, res = dt, res_r
+        feasible = int(res.feasible.sum())
+        out[method] = {
+            "seconds": best,
+            "grasps_per_s": candidates / best,
+            "feasible": feasible,
+            "ms_per_feasible_grasp": 1000.0 * best / feasible if feasible else None,
+            "breakdown_s": {k: round(v, 4) for k, v in sorted(res.timings.items())},
+        }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="armaware-throughput", description=__doc__.split("\n\n")[0])
+    p.add_argument("--arms", default="ur5,panda")
+    p.add_argument("--scene", default="s1")
+    p.add_argument("--candidates", type=int, default=1000)
+    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--weights", default=None)
+    p.add_argument("--synthetic-model", action="store_true")
+    p.add_argument("--out", default=str(REPO_ROOT / "docs" / "results" / "throughput.json"))
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    argv_list = sys.argv[1:] if argv is None else argv
+    model, model_name = _model(args.weights, args.synthetic_model)
+    report = {"command": "python -m armaware_ros.evaluation.throughput " + " ".join(map(shlex.quote, argv_list)),
+              "model": model_name, "scene": load_bench_scene(args.scene).name, "candidates": args.candidates,
+              "steps": args.steps, "threads": args.threads}
+    short = report["scene"].split("_")[0]
+    for arm in args.arms.split(","):
+        m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed)
+        entry = {
+            "grasps_per_s": m["guided"]["grasps_per_s"],
+            "rs_grasps_per_s": m["rs"]["grasps_per_s"],
+            "ms_per_feasible_grasp": m["guided"]["ms_per_feasible_grasp"],
+            "rs_ms_per_feasible_grasp": m["rs"]["ms_per_feasible_grasp"],
+            "ms_per_successful_grasp": None,
+            "rs_ms_per_successful_grasp": None,
+            "guided": m["guided"],
+            "rs": m["rs"],
+        }
+        bench = REPO_ROOT / "docs" / "results" / f"bench_{arm}_{short}.json"
+        if bench.is_file():
+            b = json.loads(bench.read_text())
+            for key, label in (("ms_per_successful_grasp", "guided"), ("rs_ms_per_successful_grasp", "rs")):
+                gsr = b["methods"].get(label, {}).get("GSR")
+                fr_ms = entry["ms_per_feasible_grasp" if label == "guided" else "rs_ms_per_feasible_grasp"]
+                if gsr and fr_ms:
+                    entry[key] = fr_ms / (gsr / 100.0)
+            entry["gsr_source"] = str(bench.relative_to(REPO_ROOT))
+        report[arm] = entry
+        print(arm, json.dumps({k: v for k, v in entry.items() if k not in ("guided", "rs")}), flush=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
