@@ -50,7 +50,7 @@ def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 class DepthCamera:
-    VERSION = 1  # bump when the rendering or the noise changes (invalidates cached clouds)
+    VERSION = 2  # bump when the rendering or the noise changes (invalidates cached clouds)
 
     def __init__(self, options: CameraOptions | None = None, noise: bool = True):
         self.options = options or CameraOptions()
@@ -77,9 +77,9 @@ class DepthCamera:
         """Points (M, 3) in the table frame seen from `eye` looking at `target`, cropped to the object."""
         o = self.options
         rng = rng or np.random.default_rng(0)
-        R = look_at(np.asarray(eye, float), np.asarray(target, float))
-        dirs_cam = self._pixel_dirs
-        dirs = dirs_cam @ R.T  # z-depth 1 along the optical axis
+        eye = np.asarray(eye, float)
+        R = look_at(eye, np.asarray(target, float))
+        dirs = self._pixel_dirs[self._roi(mesh, eye, R)] @ R.T  # z-depth 1 along the optical axis
         rays = np.concatenate([np.broadcast_to(eye, dirs.shape), dirs], axis=1).astype(np.float32)
         scene = scene or self._scene(mesh)
         t_hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
@@ -97,6 +97,25 @@ class DepthCamera:
         radius = 0.5 * np.linalg.norm((hi - lo)[:2]) + o.crop_margin
         inside = (points[:, 2] > o.crop_height) & (np.linalg.norm(points[:, :2] - centre[:2], axis=1) < radius)
         return points[inside]
+
+    def _roi(self, mesh: trimesh.Trimesh, eye: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """Indices of the pixels whose rays can reach the crop volume (object bounds grown by
+        the crop margin): the other pixels are cropped away anyway, so they are not cast."""
+        o = self.options
+        lo, hi = mesh.bounds
+        lo = lo - np.array([o.crop_margin, o.crop_margin, 0.0])
+        hi = hi + np.array([o.crop_margin, o.crop_margin, 0.0])
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        cam = (corners - eye) @ R  # camera frame
+        if np.any(cam[:, 2] <= 1e-6):
+            return np.arange(len(self._pixel_dirs))  # the crop volume reaches behind the camera
+        fy = (o.height / 2) / np.tan(np.radians(o.fov_y_deg) / 2)
+        u = cam[:, 0] / cam[:, 2] * fy + o.width / 2
+        v = cam[:, 1] / cam[:, 2] * fy + o.height / 2
+        u0, u1 = (int(np.clip(np.floor(u.min()) - 1, 0, o.width)), int(np.clip(np.ceil(u.max()) + 1, 0, o.width)))
+        v0, v1 = (int(np.clip(np.floor(v.min()) - 1, 0, o.height)), int(np.clip(np.ceil(v.max()) + 1, 0, o.height)))
+        cols, rows = np.meshgrid(np.arange(u0, u1), np.arange(v0, v1))
+        return (rows * o.width + cols).ravel()
 
     def random_eye(self, mesh: trimesh.Trimesh, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         o = self.options
