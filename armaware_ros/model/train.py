@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import hashlib
 import json
 import math
 import shlex
@@ -137,11 +138,19 @@ def ema_update(ema: GraspModel, model: GraspModel, decay: float) -> None:
             e.copy_(p)
 
 
-def split_objects(n: int, val_fraction: float, seed: int) -> tuple[list[int], list[int]]:
-    """Seeded split of training objects into fit / validation (validation may be empty)."""
-    order = torch.randperm(n, generator=torch.Generator().manual_seed(seed)).tolist()
-    n_val = int(round(n * val_fraction)) if n >= 10 else 0
-    return sorted(order[n_val:]), sorted(order[:n_val])
+def split_objects(object_ids: list[str], val_fraction: float) -> tuple[list[int], list[int]]:
+    """Training objects -> (fit, validation) indices, by a hash of each object's id.
+
+    Hashing keeps an object on the same side when the dataset grows (training may start on
+    the first shard of a synthesis run and resume on a larger one). No validation objects
+    when there are fewer than 10.
+    """
+    if len(object_ids) < 10 or val_fraction <= 0:
+        return list(range(len(object_ids))), []
+    bucket = [int(hashlib.sha1(oid.encode()).hexdigest()[:8], 16) / 16**8 for oid in object_ids]
+    fit = [i for i, b in enumerate(bucket) if b >= val_fraction]
+    val = [i for i, b in enumerate(bucket) if b < val_fraction]
+    return (fit, val) if fit and val else (list(range(len(object_ids))), [])
 
 
 def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, progress: bool = True) -> dict:
@@ -158,7 +167,7 @@ def train(cfg: TrainConfig, resume: bool = False, command: str | None = None, pr
         resolution=tuple(cfg.camera_resolution) if cfg.camera_resolution else None, progress=progress,
     )
     data.compute_grouping(GraspModel(model_cfg).encoder)
-    fit_objs, val_objs = split_objects(len(data.object_ids), cfg.val_fraction, cfg.seed)
+    fit_objs, val_objs = split_objects(data.object_ids, cfg.val_fraction)
     fit = data.subset(fit_objs)
     val = data.subset(val_objs) if val_objs else None
 

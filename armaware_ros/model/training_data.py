@@ -1,13 +1,13 @@
 """Training batches for the grasp model, built from the grasp dataset (armaware_ros.data).
 
 Per object: V partial clouds from the dataset's simulated depth camera (rendered here per
-object and cached under .cache/training/clouds/, see `render_clouds`), resampled to the encoder's input size by farthest-point sampling, and
-its grasps (wrist pose in the table frame, target hand joints, success label). A batch
-draws C objects, one random view each, and for each object K successful grasps (for the
-diffusion loss and the joint regressor) and K_e grasps with balanced labels (for the
-evaluator). Every batch is rotated by a random yaw about the table's z axis (cloud and
-poses together): the table frame has no preferred horizontal direction, and the model is
-used in arm base frames with any yaw.
+object and cached under .cache/training/clouds/, see `render_clouds`), resampled to the
+encoder's input size by farthest-point sampling, and its grasps (wrist pose in the table
+frame, target hand joints, success label). A batch draws C objects, one random view each,
+and for each object K successful grasps (for the diffusion loss and the joint regressor)
+and K_e grasps with balanced labels (for the evaluator). Every batch is rotated by a random
+yaw about the table's z axis (cloud and poses together): the table frame has no preferred
+horizontal direction, and the model is used in arm base frames with any yaw.
 """
 
 from __future__ import annotations

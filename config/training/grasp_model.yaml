@@ -8,7 +8,7 @@ cloud_points: 512    # points per cloud = the encoder's input size
 camera_resolution: [320, 240]  # a quarter of the camera's pixels: 4x faster to render, same clouds after FPS
 val_fraction: 0.05   # training objects held out for validation losses (never the test split)
 seed: 0
-steps: 10000
+steps: 2500
 clouds_per_batch: 16
 grasps_per_cloud: 32       # successful grasps per cloud: diffusion + joint losses
 eval_grasps_per_cloud: 32  # half successes, half failures: evaluator loss
@@ -21,7 +21,7 @@ ema_decay: 0.999
 joint_input_noise: 0.02
 loss_weights: {diffusion: 1.0, joints: 0.5, evaluator: 0.5}
 checkpoint_every: 250
-eval_every: 1000
+eval_every: 250
 threads: 1
 run_dir: .cache/training/grasp_model
 output: models/grasp_model.pt
