@@ -286,7 +286,7 @@ class HandModel:
         return ('<default class="hand_collision"><geom contype="2" conaffinity="1" group="3" '
                 'rgba="0.3 0.3 0.35 1"/></default>\n'
                 '<default class="hand_visual"><geom contype="0" conaffinity="0" group="1" '
-                'rgba="0.15 0.15 0.17 1" mass="0"/></default>')
+                'rgba="0.42 0.42 0.46 1" mass="0"/></default>')
 
     def standalone_mjcf(self) -> str:
         """A complete MJCF with only the hand (for inspection and FK)."""

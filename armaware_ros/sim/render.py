@@ -20,16 +20,24 @@ from armaware_ros.sim.grasp_world import GraspWorld  # noqa: E402
 
 
 def render_grasp(world: GraspWorld, wrist_pose7, joints, path: str | Path, width: int = 320, height: int = 240,
-                 azimuth: float = 135.0, elevation: float = -30.0, distance: float = 0.45) -> Path:
+                 azimuth: float | None = None, elevation: float = -25.0, distance: float = 0.42) -> Path:
     """Write a PNG of the hand at `wrist_pose7` with finger `joints` and the object at rest.
-    The world must have been built with visuals=True to show the hand's meshes."""
+    The camera looks at the object from the side, across the hand's approach (azimuth None),
+    so that neither hides the other. The world must have been built with visuals=True to
+    show the hand's meshes (otherwise its collision geoms are drawn)."""
     from PIL import Image
 
     world.reset(wrist_pose7, joints)
     renderer = mujoco.Renderer(world.model, height=height, width=width)
     try:
         cam = mujoco.MjvCamera()
-        cam.lookat[:] = world.data.mocap_pos[world.hand_mocap] * 0.5 + np.array([0, 0, 0.03])
+        parts = np.concatenate(world.object_parts)
+        centre = (parts.min(0) + parts.max(0)) / 2
+        hand = world.data.mocap_pos[world.hand_mocap]
+        if azimuth is None:
+            side = hand[:2] - centre[:2]
+            azimuth = float(np.degrees(np.arctan2(side[1], side[0]))) + 90.0 if np.linalg.norm(side) > 1e-6 else 135.0
+        cam.lookat[:] = 0.7 * centre + 0.3 * hand
         cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
         options = mujoco.MjvOption()
         options.geomgroup[:] = 0
