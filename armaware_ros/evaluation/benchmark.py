@@ -93,6 +93,13 @@ def split_methods(text: str) -> list[str]:
     return [s.strip() for s in out if s.strip()]
 
 
+def load_bench_scene_name(scene: str) -> str:
+    """The short name used in file names: s1, s2, s3, s4, b, r."""
+    from armaware_ros.evaluation.bench_scene import load_bench_scene
+
+    return load_bench_scene(scene).name.split("_")[0]
+
+
 # ---- per-object work (runs in workers) ------------------------------------------------------
 _STATE: dict = {}
 

@@ -46,7 +46,8 @@ def plot_loss_curves(histories: dict[str, dict], path: str | Path, title: str = 
     candidates and normalized by its largest value over all methods."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    keys = [k for k in ("f_colli", "f_reach", "f_joint") if any(k in h for h in histories.values())]
+    keys = [k for k in ("f_colli", "f_reach", "f_joint")
+            if any(k in h and float(np.abs(h[k]).max()) > 0 for h in histories.values())]
     fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.0), squeeze=False)
     for ax, key in zip(axes[0], keys, strict=True):
         peak = max(float(np.max(h[key].mean(axis=1))) for h in histories.values()) or 1.0
