@@ -51,3 +51,19 @@ def test_resume_skips_finished_objects(tmp_path):
     assert any("2 of 2 objects already done; 0 to go" in line for line in lines)
     raw = json.loads((out / "manifest.json").read_text())
     assert raw["version"] == "grasps_v1" and raw["hand"] == "allegro_right"
+
+
+def test_raised_targets_continue_the_same_stream():
+    from armaware_ros.data.objects import ObjectEntry, primitive_mesh, rest_pose
+    from armaware_ros.data.synthesis import synthesize_object
+
+    spec = "primitive:cylinder:0.03,0.10"
+    entry = ObjectEntry("cylinder_t", "cylinder", spec, 1.0, rest_pose(primitive_mesh(spec)).tolist(), "train")
+    small = dict(target_successes=100, batch=2, max_candidates=2, max_tries_per_batch=200)
+    large = dict(small, max_candidates=4)
+    first = synthesize_object(entry.to_json(), 0, 0, "allegro_right", small)
+    continued = synthesize_object(entry.to_json(), 0, 0, "allegro_right", large, previous=first)
+    direct = synthesize_object(entry.to_json(), 0, 0, "allegro_right", large)
+    assert len(direct["success"]) == 4
+    for key in ("wrist_pose", "hand_joints", "pregrasp_joints", "success"):
+        np.testing.assert_array_equal(continued[key], direct[key])
