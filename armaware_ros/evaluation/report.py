@@ -1,0 +1,120 @@
+"""docs/results.md from the JSON files under docs/results/ (never from typed-in numbers).
+
+    python -m armaware_ros.evaluation.report
+
+The hand-written part of docs/results.md (method, scenes, protocol, targets, findings) is
+everything above the line MARKER; this command keeps it and regenerates everything below it
+from bench_*.json, sweep_*.json, case_study_*.json and throughput.json, each with the command
+that produced it.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DOCS = REPO_ROOT / "docs"
+RESULTS = DOCS / "results"
+
+
+def _fmt(x, digits=1):
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def bench_section(path: Path) -> list[str]:
+    r = json.loads(path.read_text())
+    lines = [f"### {r['arm']} in {r['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
+             f"{r['objects']} test objects x {r['grasps_per_object']} grasps, model `{r['model']}`, "
+             f"execution check {'on' if r.get('gsr', True) else 'off'}.", "", f"`{r['command']}`", "",
+             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | ms/grasp |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for label, m in r["methods"].items():
+        lines.append(f"| {label} | {_fmt(m['CFR'])} | {_fmt(m['RFR'])} | {_fmt(m['FR'])} | {_fmt(m['GSR'])} | "
+                     f"{_fmt(m['SR'])} | {_fmt(m['OSR'])} | {_fmt(m['AJP'], 4)} | {_fmt(m.get('CFR_spheres'))} | "
+                     f"{_fmt(m.get('sphere_disagreement_pct'))} | {_fmt(m.get('ms_per_grasp'))} |")
+    img = DOCS / "images" / f"{path.stem}.png"
+    if img.is_file():
+        lines += ["", f"![{path.stem}](images/{img.name})"]
+    return lines + [""]
+
+
+def sweep_section(path: Path) -> list[str]:
+    s = json.loads(path.read_text())
+    keys = [s["param"]] + ([s["param2"]] if s.get("param2") else [])
+    lines = [f"### Sweep of {' x '.join(keys)}: {s['arm']} in {s['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
+             f"{s['objects']} objects x {s['grasps_per_object']} grasps, model `{s['model']}`.", "",
+             f"`{s['command']}`", "", "| " + " | ".join(keys) + " | CFR | RFR | FR | GSR | SR | OSR | AJP |",
+             "|" + "---|" * (len(keys) + 7)]
+    for row in s["rows"]:
+        lines.append("| " + " | ".join(str(row[k]) for k in keys) + " | " + " | ".join(
+            _fmt(row.get(m), 4 if m == "AJP" else 1) for m in ("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")) + " |")
+    if s.get("rs"):
+        rs = s["rs"]
+        lines.append("| RS | " + " | " * (len(keys) - 1) + " | ".join(
+            _fmt(rs.get(m), 4 if m == "AJP" else 1) for m in ("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")) + " |")
+    for img in sorted((DOCS / "images").glob(f"{path.stem}*.png")):
+        lines += ["", f"![{img.stem}](images/{img.name})"]
+    return lines + [""]
+
+
+def throughput_section(path: Path) -> list[str]:
+    t = json.loads(path.read_text())
+    lines = ["### Throughput (`docs/results/throughput.json`)", "", f"`{t['command']}`", "",
+             f"{t['candidates']} candidates, T_N = {t['steps']}, scene {t['scene']}, {t['threads']} torch thread(s), "
+             f"model `{t['model']}`.", "",
+             "| Arm | guided grasps/s | RS grasps/s | guided ms / feasible | RS ms / feasible | "
+             "guided ms / successful | RS ms / successful |", "|---|---|---|---|---|---|---|"]
+    for arm in ("ur5", "panda"):
+        if arm in t:
+            a = t[arm]
+            lines.append(f"| {arm} | {_fmt(a['grasps_per_s'])} | {_fmt(a['rs_grasps_per_s'])} | "
+                         f"{_fmt(a['ms_per_feasible_grasp'], 2)} | {_fmt(a['rs_ms_per_feasible_grasp'], 2)} | "
+                         f"{_fmt(a['ms_per_successful_grasp'], 2)} | {_fmt(a['rs_ms_per_successful_grasp'], 2)} |")
+    lines += ["", "Time breakdown of one guided call (s):", ""]
+    for arm in ("ur5", "panda"):
+        if arm in t:
+            parts = ", ".join(f"{k} {v:.3f}" for k, v in t[arm]["guided"]["breakdown_s"].items())
+            lines.append(f"- {arm}: {parts}")
+    return lines + [""]
+
+
+def case_section(path: Path) -> list[str]:
+    c = json.loads(path.read_text())
+    lines = [f"### Case study ({c['arm']}, object {c['object']}, `{path.relative_to(REPO_ROOT)}`)", "",
+             f"`{c['command']}`", "", "| Scene | method | feasible % | f_colli first -> last step | "
+             "f_reach first -> last | f_joint first -> last |", "|---|---|---|---|---|---|"]
+    for scene, d in c["scenes"].items():
+        for m, v in d.items():
+            lines.append(f"| {scene} | {m} | {_fmt(v['feasible_pct'])} | {v['f_colli'][0]:.4f} -> "
+                         f"{v['f_colli'][-1]:.4f} | {v['f_reach'][0]:.4f} -> {v['f_reach'][-1]:.4f} | "
+                         f"{v['f_joint'][0]:.4f} -> {v['f_joint'][-1]:.4f} |")
+    for img in sorted((DOCS / "images").glob(f"case_study_{c['arm']}_*.png")):
+        lines += ["", f"![{img.stem}](images/{img.name})"]
+    return lines + [""]
+
+
+MARKER = "<!-- generated below: python -m armaware_ros.evaluation.report -->"
+
+
+def main(argv: list[str] | None = None) -> int:
+    doc = DOCS / "results.md"
+    head = doc.read_text().split(MARKER)[0].rstrip() if doc.is_file() else "# Results"
+    lines = [head, "", MARKER, "", "## Measured figures", "",
+             "Generated from the JSON files under docs/results/ (each names the command that wrote it).", ""]
+    for path in sorted(RESULTS.glob("bench_*.json")):
+        lines += bench_section(path)
+    for path in sorted(RESULTS.glob("sweep_*.json")):
+        if not path.stem.endswith("_bench"):
+            lines += sweep_section(path)
+    for path in sorted(RESULTS.glob("case_study_*.json")):
+        lines += case_section(path)
+    if (RESULTS / "throughput.json").is_file():
+        lines += throughput_section(RESULTS / "throughput.json")
+    doc.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
