@@ -66,3 +66,22 @@ def test_command_line_entry_point(tmp_path, capsys):
         "python -m armaware_ros.model.train --config")
     with pytest.raises(FileNotFoundError, match="no-such.yaml"):
         main(["--config", str(tmp_path / "no-such.yaml")])
+
+
+def test_evaluator_stage_on_model_samples(two_step_run, tmp_path):
+    from armaware_ros.model.evaluator_training import EvaluatorTrainConfig, train_evaluator
+
+    cfg, _ = two_step_run
+    ecfg = EvaluatorTrainConfig.load(REPO / "config" / "training" / "evaluator.yaml")
+    ecfg.data_root = cfg.data_root
+    ecfg.weights = cfg.output
+    ecfg.output = str(tmp_path / "with_evaluator.pt")
+    ecfg.run_dir = str(tmp_path / "evaluator")
+    ecfg.views, ecfg.max_objects, ecfg.samples_per_object, ecfg.steps, ecfg.batch = 2, 2, 4, 2, 16
+    report = train_evaluator(ecfg, progress=False)
+    assert report["objects"] == 2 and report["after"]["fit_samples"]["n"] == 8
+    assert len(list((tmp_path / "evaluator" / "samples").glob("*.npz"))) == 2
+    before, after = load_grasp_model(cfg.output), load_grasp_model(ecfg.output)
+    assert after.metadata["evaluator_training"]["steps"] == 2
+    assert torch.equal(before.denoiser.out.weight, after.denoiser.out.weight)
+    assert not torch.equal(before.evaluator.mlp[0].weight, after.evaluator.mlp[0].weight)
