@@ -155,16 +155,18 @@ def test_pose_vector_gradient_matches_autograd_through_the_pose_vector(constrain
 def test_grouped_clearance_equals_the_brute_force_minimum(constraint, cap):
     arm = constraint.arm
     x = arm.wrist_pose(arm.home + 0.6 * torch.randn(200, arm.dof, dtype=torch.float64))
-    fk = arm.fk(arm.ik(x).q)
+    sol = arm.ik(x)
+    fk = arm.fk(sol.q)
     q_hand = arm.hand.open_pose + 0.4 * torch.rand(200, arm.hand.dof, dtype=torch.float64)
     for hand in (constraint.spheres.hand_centres(None, torch.float64), arm.hand.sphere_centres(q_hand)):
         constraint.weights.clearance_cap = cap
         try:
-            d, s = constraint.clearance(fk, hand)
+            d, s = constraint.clearance(fk, hand, sol.exact)
             d_ref, s_ref = constraint.clearance_brute_force(fk, hand)
         finally:
             constraint.weights.clearance_cap = None
-        assert torch.allclose(d, d_ref, rtol=0, atol=1e-12)
+        # exact IK branches share the wrist pose to ~1e-11, hence not bit-identical
+        assert torch.allclose(d, d_ref, rtol=0, atol=1e-9)
         below = d_ref < constraint.weights.cap
         assert below.float().mean() > 0.2
         assert torch.equal(s[below], s_ref[below])

@@ -1,17 +1,20 @@
 """Exact smallest sphere clearance d = min_s (SDF(c_s) - r_s), evaluated on few spheres.
 
-Spheres are grouped (per link, long links split into chunks of at most `max_group`
-spheres; hand spheres per finger and palm chunks), each group bounded by one sphere.
-Because a signed distance field is 1-Lipschitz, SDF(C) - R is a lower bound of every
-member's clearance. Per configuration the group with the smallest bound is evaluated
-exactly first; only the groups whose bound is below that value can hold the minimum,
-and only those are evaluated next. The result equals the brute-force minimum over all
-spheres (test_constraints checks this) at a fraction of the SDF queries.
+Two levels of bounding spheres: one per body (an arm link, or the whole hand) and one per
+group of at most `max_group` member spheres (long links and the palm split along their
+principal axis, the hand per finger). An SDF is 1-Lipschitz, so SDF(C) - R bounds every
+member's clearance from below. Per configuration only the groups whose body and group
+bounds lie below the best clearance found so far are evaluated sphere by sphere: the
+result is the brute-force minimum (test_constraints checks this) at a fraction of the
+SDF queries.
 
-With a cap c, clearances are reported as min(d, c) and groups whose bound is at least c
-are never evaluated: far from every obstacle nothing but the group bounds is computed.
-The collision cost at the cap, softplus(kappa c) / kappa - c ~ exp(-kappa c) / kappa, is
-the largest error this can cause in f (about 1e-10 for the default c = 20 / kappa).
+Spheres rigid with the flange (the hand, the last arm link) sit at the same place for
+every IK branch that reaches the pose exactly, so they are evaluated once per pose for
+those branches and once per branch only where the branch is approximate.
+
+With a cap c, clearances are reported as min(d, c) and nothing whose bound is at least c
+is evaluated. The collision cost at the cap, softplus(kappa c) / kappa - c, is the largest
+error this causes in f (about 1e-6 for the default c = 10 / kappa).
 """
 
 from __future__ import annotations
@@ -36,21 +39,35 @@ def _chunks_along_principal_axis(indices: list[int], centres: torch.Tensor, max_
     return [ordered[i:i + size] for i in range(0, len(ordered), size)]
 
 
+def _bounds(centres: torch.Tensor, radii: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Bounding sphere (mean centre, enclosing radius) of member spheres (..., M, 3), (..., M)."""
+    mid = centres.mean(dim=-2)
+    return mid, ((centres - mid.unsqueeze(-2)).norm(dim=-1) + radii).amax(dim=-1)
+
+
+def _pad(groups: list[list[int]]) -> torch.Tensor:
+    width = max(len(g) for g in groups)
+    return torch.tensor([g + [g[0]] * (width - len(g)) for g in groups], dtype=torch.long)
+
+
 class GroupedClearance:
     def __init__(self, spheres: RobotSpheres, max_group: int = 12):
         self.spheres = spheres
         arm = spheres.arm
+        centres_open = torch.cat([spheres.arm_centre, spheres.hand_centres(None, torch.float64).reshape(-1, 3)])
+        bodies: list[list[int]] = []  # sphere indices per body
         groups: list[list[int]] = []
-        arm_centres = spheres.arm_centre
+        group_body: list[int] = []
         for frame in torch.unique(spheres.arm_frame).tolist():
             idx = (spheres.arm_frame == frame).nonzero().flatten().tolist()
-            groups += _chunks_along_principal_axis(idx, arm_centres, max_group)
-        self.num_arm_groups = len(groups)
+            bodies.append(idx)
+            for chunk in _chunks_along_principal_axis(idx, centres_open, max_group):
+                groups.append(chunk)
+                group_body.append(len(bodies) - 1)
         if spheres.num_hand:
             hand = arm.hand
-            open_centres = hand.sphere_centres(None)
-            parent = {name: hand.tree.frame_names[hand.tree._parent[i]] for i, name in enumerate(hand.tree.frame_names)
-                      if i > 0}
+            parent = {name: hand.tree.frame_names[hand.tree._parent[i]]
+                      for i, name in enumerate(hand.tree.frame_names) if i > 0}
             root = hand.tree.frame_names[0]
 
             def finger(link: str) -> str:
@@ -60,23 +77,21 @@ class GroupedClearance:
 
             by_finger: dict[str, list[int]] = {}
             for i, link in enumerate(hand.spheres.link_names):
-                by_finger.setdefault(finger(link), []).append(i)
+                by_finger.setdefault(finger(link), []).append(spheres.num_arm + i)
+            bodies.append(list(range(spheres.num_arm, len(spheres))))
             for idx in by_finger.values():
-                chunks = _chunks_along_principal_axis(idx, open_centres, max_group)
-                groups += [[spheres.num_arm + i for i in chunk] for chunk in chunks]
-        width = max(len(g) for g in groups)
-        self.member = torch.tensor([g + [g[0]] * (width - len(g)) for g in groups], dtype=torch.long)  # (G, M)
+                for chunk in _chunks_along_principal_axis(idx, centres_open, max_group):
+                    groups.append(chunk)
+                    group_body.append(len(bodies) - 1)
+        self.body_member = _pad(bodies)  # (L, Mb)
+        self.member = _pad(groups)  # (G, M)
+        self.group_body = torch.tensor(group_body, dtype=torch.long)
         self.num_groups = len(groups)
-        arm_members = self.member[: self.num_arm_groups]
-        self.arm_group_frame = spheres.arm_frame[arm_members[:, 0]]
-        centre, radius = self._bounds(arm_centres[arm_members], spheres.radius[arm_members])
-        self.arm_group_centre, self.arm_group_radius = centre, radius
-
-    @staticmethod
-    def _bounds(centres: torch.Tensor, radii: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Bounding sphere (mean centre, enclosing radius) of member spheres (..., M, 3), (..., M)."""
-        mid = centres.mean(dim=-2)
-        return mid, ((centres - mid.unsqueeze(-2)).norm(dim=-1) + radii).amax(dim=-1)
+        body_frame = spheres.frame[self.body_member[:, 0]]
+        self.body_frame = body_frame
+        # Flange-rigid bodies: moved by every joint, i.e. fixed to the last link.
+        self.rigid_body = arm.tree.ancestors[body_frame].all(dim=1)
+        self.body_is_hand = torch.tensor([spheres.num_hand > 0 and b == len(bodies) - 1 for b in range(len(bodies))])
 
     def local_table(self, hand_local: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
         """(B', S, 3) sphere centres in their frames; B' = 1 when the hand pose is shared."""
@@ -86,71 +101,135 @@ class GroupedClearance:
         arm = self.spheres.arm_centre.to(dtype).expand(hand_local.shape[0], -1, -1)
         return torch.cat([arm, hand_local], dim=1)
 
-    def query(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor,
-              cap: float = float("inf")) -> tuple[torch.Tensor, torch.Tensor]:
-        """fk with batch (B, K) -> min(d, cap) (B, K) and the index of the sphere attaining d (B, K)."""
+    def query(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor, cap: float = float("inf"),
+              exact_branch: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """fk with batch (B, K) -> min(d, cap) (B, K) and the sphere attaining d (B, K).
+
+        exact_branch (B, K): the IK flags; branches flagged exact must share the wrist pose.
+        """
         B, K = fk.R.shape[:2]
         N = B * K
         dtype = fk.R.dtype
         R = fk.R.reshape(N, *fk.R.shape[2:])
         p = fk.p.reshape(N, *fk.p.shape[2:])
         table = self.local_table(hand_local, dtype)
-        per_pose = table.shape[0] > 1
-        radius = self.spheres.radius.to(dtype)
-        frame = self.spheres.frame
+        ctx = _Context(self, scene, R, p, table, K, dtype)
 
-        # Lower bounds per group.
-        ga = self.num_arm_groups
-        Ra = R[:, self.arm_group_frame]
-        centres = [(Ra @ self.arm_group_centre.to(dtype).unsqueeze(-1)).squeeze(-1) + p[:, self.arm_group_frame]]
-        radii = [self.arm_group_radius.to(dtype).expand(N, ga)]
-        if self.num_groups > ga:
-            hand_members = self.member[ga:]
-            hc, hr = self._bounds(table[:, hand_members], radius[hand_members])  # (B', Gh, 3), (B', Gh)
-            if per_pose:
-                hc, hr = hc.repeat_interleave(K, dim=0), hr.repeat_interleave(K, dim=0)
-            wf = self.spheres.arm.wrist_frame
-            centres.append(torch.einsum("nij,ngj->ngi", R[:, wf], hc.expand(N, -1, -1)) + p[:, wf, None])
-            radii.append(hr.expand(N, -1))
-        centres, radii = torch.cat(centres, dim=1), torch.cat(radii, dim=1)
-        bound = scene.distance(centres.reshape(-1, 3)).reshape(N, -1) - radii
-
-        def exact(n: torch.Tensor, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-            members = self.member[g]  # (P, M)
-            rows = (n // K) if per_pose else torch.zeros_like(n)
-            local = table[rows[:, None], members]
-            f = frame[members]
-            world = (R[n[:, None], f] @ local.unsqueeze(-1)).squeeze(-1) + p[n[:, None], f]
-            d = scene.distance(world.reshape(-1, 3)).reshape(members.shape) - radius[members]
-            best, arg = d.min(dim=1)
-            return best, members.gather(1, arg[:, None]).squeeze(1)
-
-        all_n = torch.arange(N)
-        lowest, first = bound.min(dim=1)
+        rigid = self.rigid_body.nonzero().flatten()
+        moving = (~self.rigid_body).nonzero().flatten()
         d = torch.full((N,), cap, dtype=dtype)
-        sphere = self.member[first, 0]
-        near = (lowest < cap).nonzero().flatten()
-        if near.numel():
-            d_near, s_near = exact(near, first[near])
-            d = d.index_put((near,), torch.minimum(d_near, d[near]))
-            sphere = sphere.index_put((near,), s_near)
-        candidates = bound < d[:, None]
-        candidates[all_n, first] = False
-        n_idx, g_idx = candidates.nonzero(as_tuple=True)
-        if n_idx.numel():
-            d_pair, s_pair = exact(n_idx, g_idx)
-            d_new = d.scatter_reduce(0, n_idx, d_pair, reduce="amin")
-            better = d_pair < d[n_idx]
-            winner = better & (d_pair == d_new[n_idx])
-            sphere = sphere.index_put((n_idx[winner],), s_pair[winner])
-            d = d_new
+        sphere = torch.full((N,), -1, dtype=torch.long)
+        if rigid.numel():
+            rep = torch.arange(N)
+            if exact_branch is not None:
+                exact = exact_branch.reshape(B, K)
+                first = torch.where(exact.any(dim=1), exact.to(torch.int8).argmax(dim=1), 0)
+                rep_of_pose = torch.arange(B) * K + first
+                rep = torch.where(exact.reshape(N), rep_of_pose.repeat_interleave(K), rep)
+            rows = torch.unique(rep)
+            d_rows, s_rows = ctx.min_over(rows, rigid, d[rows])
+            index = torch.searchsorted(rows, rep)
+            d, sphere = d_rows[index], s_rows[index]
+        if moving.numel():
+            d_m, s_m = ctx.min_over(torch.arange(N), moving, d)
+            found = s_m >= 0
+            d, sphere = torch.where(found, d_m, d), torch.where(found, s_m, sphere)
         return d.reshape(B, K), sphere.reshape(B, K)
 
     def sphere_centre(self, fk: FkResult, hand_local: torch.Tensor, sphere: torch.Tensor) -> torch.Tensor:
         """World centre (B, 3) of sphere[b] for a batch fk (B, ...) of single configurations."""
         table = self.local_table(hand_local, fk.R.dtype)
-        rows = torch.arange(sphere.shape[0]) if table.shape[0] > 1 else torch.zeros_like(sphere)
-        local = table[rows, sphere]
-        f = self.spheres.frame[sphere]
         b = torch.arange(sphere.shape[0])
-        return (fk.R[b, f] @ local.unsqueeze(-1)).squeeze(-1) + fk.p[b, f]
+        rows = b if table.shape[0] > 1 else torch.zeros_like(sphere)
+        s = sphere.clamp_min(0)
+        f = self.spheres.frame[s]
+        return (fk.R[b, f] @ table[rows, s].unsqueeze(-1)).squeeze(-1) + fk.p[b, f]
+
+
+class _Context:
+    """One query's tensors, and the pruned minimum over a subset of bodies for a set of rows."""
+
+    def __init__(self, owner: GroupedClearance, scene: Scene, R, p, table, K, dtype):
+        self.o, self.scene, self.R, self.p, self.table, self.K = owner, scene, R, p, table, K
+        self.per_pose = table.shape[0] > 1
+        self.radius = owner.spheres.radius.to(dtype)
+        self.frame = owner.spheres.frame
+        # Bounding spheres in their own frame (all members of a body / group share one frame).
+        self.body_centre, self.body_radius = _bounds(table[:, owner.body_member], self.radius[owner.body_member])
+        self.group_centre, self.group_radius = _bounds(table[:, owner.member], self.radius[owner.member])
+        self.group_frame = self.frame[owner.member[:, 0]]
+
+    def _world(self, n: torch.Tensor, members: torch.Tensor) -> torch.Tensor:
+        """Centres (P, M, 3) of member spheres (P, M) for configurations n (P,)."""
+        rows = (n // self.K) if self.per_pose else torch.zeros_like(n)
+        f = self.frame[members]
+        return (self.R[n[:, None], f] @ self.table[rows[:, None], members].unsqueeze(-1)).squeeze(-1) + \
+            self.p[n[:, None], f]
+
+    def _bound(self, n: torch.Tensor, ids: torch.Tensor, centre, radius, frame) -> torch.Tensor:
+        rows = (n // self.K) if self.per_pose else torch.zeros_like(n)
+        f = frame[ids]
+        world = (self.R[n, f] @ centre[rows, ids].unsqueeze(-1)).squeeze(-1) + self.p[n, f]
+        return self.scene.distance(world) - radius[rows, ids]
+
+    def _exact(self, n: torch.Tensor, members: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        world = self._world(n, members)
+        d = self.scene.distance(world.reshape(-1, 3)).reshape(members.shape) - self.radius[members]
+        best, arg = d.min(dim=1)
+        return best, members.gather(1, arg[:, None]).squeeze(1)
+
+    def min_over(self, rows: torch.Tensor, bodies: torch.Tensor, d: torch.Tensor):
+        """Rows (P,) of configurations, body ids, current upper bounds d (P,) -> (d, sphere or -1)."""
+        o = self.o
+        P = rows.shape[0]
+        sphere = torch.full((P,), -1, dtype=torch.long)
+        # Level 1: body bounds (per pose for the hand, whose shape changes with its joints).
+        i, b = torch.meshgrid(torch.arange(P), bodies, indexing="ij")
+        i, b = i.reshape(-1), b.reshape(-1)
+        body_bound = self._bound(rows[i], b, self.body_centre, self.body_radius, o.body_frame)
+        keep = body_bound < d[i]
+        i, b = i[keep], b[keep]
+        if not i.numel():
+            return d, sphere
+        # Level 2: group bounds for the groups of surviving bodies.
+        groups_of = [(o.group_body == body).nonzero().flatten() for body in range(len(o.body_member))]
+        counts = torch.tensor([len(g) for g in groups_of])[b]
+        i = i.repeat_interleave(counts)
+        g = torch.cat(groups_of)[_segment_index(b, groups_of)]
+        group_bound = self._bound(rows[i], g, self.group_centre, self.group_radius, self.group_frame)
+        keep = group_bound < d[i]
+        i, g, group_bound = i[keep], g[keep], group_bound[keep]
+        if not i.numel():
+            return d, sphere
+        # Exact evaluation, most promising group of each row first, then whatever can still win.
+        lowest = torch.full((P,), float("inf"), dtype=d.dtype).scatter_reduce(0, i, group_bound, reduce="amin")
+        first = group_bound == lowest[i]
+        order = torch.argsort(i[first] * (o.num_groups + 1) + g[first])
+        fi, fg = i[first][order], g[first][order]
+        unique_rows = torch.ones_like(fi, dtype=torch.bool)
+        unique_rows[1:] = fi[1:] != fi[:-1]
+        fi, fg = fi[unique_rows], fg[unique_rows]
+        d_first, s_first = self._exact(rows[fi], o.member[fg])
+        better = d_first < d[fi]
+        d = d.index_put((fi[better],), d_first[better])
+        sphere = sphere.index_put((fi[better],), s_first[better])
+        done = torch.zeros(P, o.num_groups, dtype=torch.bool)
+        done[fi, fg] = True
+        rest = (group_bound < d[i]) & ~done[i, g]
+        i, g = i[rest], g[rest]
+        if i.numel():
+            d_pair, s_pair = self._exact(rows[i], o.member[g])
+            d_new = d.scatter_reduce(0, i, d_pair, reduce="amin")
+            winner = (d_pair < d[i]) & (d_pair == d_new[i])
+            sphere = sphere.index_put((i[winner],), s_pair[winner])
+            d = d_new
+        return d, sphere
+
+
+def _segment_index(bodies: torch.Tensor, groups_of: list[torch.Tensor]) -> torch.Tensor:
+    """Concatenated positions, in torch.cat(groups_of), of the groups of each body in `bodies`."""
+    sizes = torch.tensor([len(g) for g in groups_of])
+    starts = torch.cumsum(sizes, 0) - sizes
+    counts = sizes[bodies]
+    offsets = torch.arange(int(counts.sum())) - (torch.cumsum(counts, 0) - counts).repeat_interleave(counts)
+    return starts[bodies].repeat_interleave(counts) + offsets

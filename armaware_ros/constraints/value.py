@@ -13,6 +13,8 @@ it to the 9-D pose vector of armaware_ros.geometry.pose_vector.
 
 from __future__ import annotations
 
+import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import torch
@@ -34,11 +36,11 @@ class ConstraintWeights:
     lambda_s: float = 0.1  # joint-proximity weight
     lambda_q: float = 0.01  # damping of the pseudo-inverse
     w_rot: float = 0.01  # m^2 per unit (1 - cos theta): 0.1 m of position ~ 1 rad of rotation
-    clearance_cap: float | None = None  # clearances above it count as the cap; None: 20 / kappa
+    clearance_cap: float | None = None  # clearances above it count as the cap; None: 10 / kappa
 
     @property
     def cap(self) -> float:
-        return 20.0 / self.kappa if self.clearance_cap is None else self.clearance_cap
+        return 10.0 / self.kappa if self.clearance_cap is None else self.clearance_cap
 
     def __post_init__(self):
         if not 0.0 <= self.alpha <= 1.0:
@@ -83,13 +85,23 @@ class ArmConstraint:
     def __init__(self, arm: ArmModel, scene: Scene, weights: ConstraintWeights | None = None):
         self.arm, self.scene = arm, scene
         self.weights = weights or ConstraintWeights()
+        self.stage_seconds: dict[str, float] | None = None  # set to {} to accumulate time per stage
         self.spheres = RobotSpheres(arm)
         self.grouped = GroupedClearance(self.spheres)
 
+    @contextmanager
+    def _stage(self, name: str):
+        if self.stage_seconds is None:
+            yield
+            return
+        start = time.perf_counter()
+        yield
+        self.stage_seconds[name] = self.stage_seconds.get(name, 0.0) + time.perf_counter() - start
+
     # ------------------------------------------------------------------ costs
-    def clearance(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Smallest sphere clearance min(d, cap) (B, K) and the sphere attaining it, by bounds."""
-        return self.grouped.query(self.scene, fk, hand_local, self.weights.cap)
+    def clearance(self, fk, hand_local: torch.Tensor, exact_branch: torch.Tensor | None = None):
+        """Smallest sphere clearance min(d, cap) (B, K) and the sphere attaining it (-1 if above the cap)."""
+        return self.grouped.query(self.scene, fk, hand_local, self.weights.cap, exact_branch)
 
     def clearance_brute_force(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The same minimum over every sphere, differentiable (for tests and autograd)."""
@@ -99,14 +111,20 @@ class ArmConstraint:
         return d.clamp_max(self.weights.cap), arg
 
     def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
-              lambda_c: torch.Tensor, brute_force: bool = False) -> dict[str, torch.Tensor]:
+              lambda_c: torch.Tensor, brute_force: bool = False,
+              exact_branch: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """f and its parts for x (B, 4, 4) and q (B, K, dof); with brute_force, differentiable in x and q."""
         w = self.weights
-        fk = self.arm.fk(q)
+        with self._stage("fk_jacobian"):
+            fk = self.arm.fk(q)
         wf = self.arm.wrist_frame
         e, one_minus_cos = costs.reach_error(fk.R[..., wf, :, :], fk.p[..., wf, :], x.unsqueeze(1))
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
-        d, arg = (self.clearance_brute_force if brute_force else self.clearance)(fk, hand_local)
+        with self._stage("sdf"):
+            if brute_force:
+                d, arg = self.clearance_brute_force(fk, hand_local)
+            else:
+                d, arg = self.clearance(fk, hand_local, exact_branch)
         f_colli = costs.collision_cost(d, w.kappa)
         f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
         lc = lambda_c.unsqueeze(1)
@@ -127,8 +145,9 @@ class ArmConstraint:
         lambda_c = torch.as_tensor(lambda_c, dtype=dtype).expand(B)
         hand_local = self.spheres.hand_centres(q_hand, dtype)
         if solutions is None:
-            solutions = self.arm.ik(x, q_ref=q_cur)
-        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c)
+            with self._stage("ik"):
+                solutions = self.arm.ik(x, q_ref=q_cur)
+        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, exact_branch=solutions.exact)
 
         # q*: prefer configurations inside the joint limits.
         penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
@@ -155,17 +174,19 @@ class ArmConstraint:
         """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6)."""
         w = self.weights
         tree = self.arm.tree
-        fk = tree.forward(q_star)
-        centre = self.grouped.sphere_centre(fk, hand_local, sphere)
-        J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
+        with self._stage("fk_jacobian"):
+            fk = tree.forward(q_star)
+            J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
+            centre = self.grouped.sphere_centre(fk, hand_local, sphere)
+            frame = self.spheres.frame[sphere]
+            J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
         W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)
         We = e_star * W
         lc = lambda_c[:, None]
         df_dx = -lc * w.alpha * We
         # Collision: the clearance is that of the closest sphere; its centre moves with J_p.
-        _, normal = self.scene.distance_and_gradient(centre)
-        frame = self.spheres.frame[sphere]
-        J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
+        with self._stage("sdf"):
+            _, normal = self.scene.distance_and_gradient(centre)
         # At the cap the clearance is constant: no collision gradient (its true size is < e^-20).
         slope = torch.where(d_star < w.cap, costs.collision_cost_slope(d_star, w.kappa), 0.0)
         df_dq = (
