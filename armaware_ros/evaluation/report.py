@@ -103,8 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     head = doc.read_text().split(MARKER)[0].rstrip() if doc.is_file() else "# Results"
     lines = [head, "", MARKER, "", "## Measured figures", "",
              "Generated from the JSON files under docs/results/ (each names the command that wrote it).", ""]
-    for path in sorted(RESULTS.glob("bench_*.json")):
-        lines += bench_section(path)
+    for pattern in ("bench_*.json", "ablation_*.json", "calib_*.json"):
+        for path in sorted(RESULTS.glob(pattern)):
+            lines += bench_section(path)
     for path in sorted(RESULTS.glob("sweep_*.json")):
         if not path.stem.endswith("_bench"):
             lines += sweep_section(path)
