@@ -6,7 +6,8 @@ For S1 (collision), B (reachability) and R (joint proximity): one test object pl
 the scene, the same initial noise for `guided` and `rs`, the constraint losses at q* of
 x0_hat over the denoising steps (docs/images/case_study_<arm>_<scene>_losses.png and
 docs/results/case_study_<arm>.json with the per-step means), and for S1 MuJoCo offscreen
-renders of the final arm and hand of each method's feasible candidate closest to the object
+renders of one start noise denoised with and without guidance (the guided run's feasible
+candidate closest to the object, and the same candidate of RS)
 (docs/images/case_study_<arm>_s1_<method>.png).
 """
 
@@ -119,10 +120,13 @@ def main(argv: list[str] | None = None) -> int:
                 **{k: r.history[k].mean(axis=1).tolist() for k in ("f_reach", "f_colli", "f_joint", "clearance")}}
             for m, r in runs.items()}
         if scene_key == "s1" and not args.no_render:
+            # One start noise, denoised both ways: the guided candidate whose palm ends closest to
+            # the object among its feasible ones, and the same candidate index without guidance.
+            g = runs["guided"]
+            gap = np.linalg.norm(g.wrist_poses[:, :3, 3] - cloud.mean(axis=0), axis=1) + 10.0 * ~g.feasible
+            i = int(np.argmin(gap))
+            summary["rendered_candidate"] = i
             for m, r in runs.items():
-                # the feasible candidate whose palm is closest to the object (any, if none is feasible)
-                gap = np.linalg.norm(r.wrist_poses[:, :3, 3] - cloud.mean(axis=0), axis=1) + 10.0 * ~r.feasible
-                i = int(np.argmin(gap))
                 render_robot(arm, bench.scene, r.arm_joints[i], r.hand_joints[i], convex_parts(entry), placement,
                              benchmark.IMAGES_DIR / f"case_study_{args.arm}_s1_{m}.png")
     out = benchmark.RESULTS_DIR / f"case_study_{args.arm}.json"
