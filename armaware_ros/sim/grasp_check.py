@@ -6,6 +6,7 @@ qy, qz, qw]) and target hand joints. The check (parameters in config/grasp_check
 1. Start: the object (100 g) rests on the table in its resting pose; the hand's base is
    placed kinematically at the wrist pose (a mocap body: it does not yield), its fingers
    opened from the target joints by `opening_margin` along each joint's closing direction.
+   (`opening_margin` and `squeeze_offset` are per hand: config/hands/<hand>.yaml.)
 2. Reject: if any hand geom penetrates the object or the table deeper than
    `penetration_tolerance` in this start configuration, the grasp fails ("penetration").
 3. Close: the finger servos aim at target + `squeeze_offset` (along the closing
@@ -44,9 +45,7 @@ PULL_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0,
 @dataclass
 class GraspCheckConfig:
     world: WorldOptions = field(default_factory=WorldOptions)
-    opening_margin: float = 0.2
     penetration_tolerance: float = 0.003
-    squeeze_offset: float = 0.25
     close_time: float = 0.25
     pull_directions: int = 6
     pull_time: float = 0.25
@@ -66,7 +65,7 @@ class GraspCheckConfig:
             condim=int(raw["condim"]), solref=tuple(float(v) for v in raw["solref"]),
             gravity=float(raw["gravity"]))
         cfg = cls(world=world, **{k: raw[k] for k in (
-            "opening_margin", "penetration_tolerance", "squeeze_offset", "close_time", "pull_directions",
+            "penetration_tolerance", "close_time", "pull_directions",
             "pull_time", "max_translation", "max_rotation_deg", "max_closing_displacement")})
         if cfg.pull_directions not in (1, 6):
             raise ValueError(f"pull_directions must be 6 (+-x, +-y, +-z) or 1 (lift, -z gravity), "
@@ -109,11 +108,11 @@ class GraspCheck:
 
     def pregrasp(self, target_joints: np.ndarray) -> np.ndarray:
         hc = self.hand.config
-        return np.clip(target_joints - self.config.opening_margin * self._close_dir, hc.lower, hc.upper)
+        return np.clip(target_joints - hc.opening_margin * self._close_dir, hc.lower, hc.upper)
 
     def squeeze_target(self, target_joints: np.ndarray) -> np.ndarray:
         hc = self.hand.config
-        return np.clip(target_joints + self.config.squeeze_offset * self._close_dir, hc.lower, hc.upper)
+        return np.clip(target_joints + hc.squeeze_offset * self._close_dir, hc.lower, hc.upper)
 
     def check(self, world: GraspWorld, wrist_pose7, target_joints) -> CheckResult:
         cfg = self.config

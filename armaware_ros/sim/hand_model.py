@@ -102,6 +102,8 @@ class HandConfig:
     force_limit: float
     joint_damping: float
     joint_armature: float
+    opening_margin: float  # rad, grasp check start: fingers opened from the target joints by this
+    squeeze_offset: float  # rad, grasp check squeeze: servos aim this far beyond the target joints
 
     @property
     def dof(self) -> int:
@@ -134,6 +136,8 @@ def load_hand_config(name_or_path: str | Path = DEFAULT_HAND) -> HandConfig:
         palm_center=np.asarray(raw["palm_center"], float),
         kp=float(act["kp"]), kv=float(act["kv"]), force_limit=float(act["force_limit"]),
         joint_damping=float(raw["joint_damping"]), joint_armature=float(raw["joint_armature"]),
+        opening_margin=float(raw["grasp_check"]["opening_margin"]),
+        squeeze_offset=float(raw["grasp_check"]["squeeze_offset"]),
         **arrays,
     )
 

@@ -40,3 +40,7 @@ actuator:
   force_limit: 0.7   # N m, about the real Allegro's joint torque
 joint_damping: 0.05  # N m s / rad (the URDF's damping=3 / friction=10 would freeze the fingers)
 joint_armature: 0.002
+# Grasp execution check, hand-specific part (the rest is config/grasp_check.yaml):
+grasp_check:
+  opening_margin: 0.20   # rad: the check starts with the fingers opened from the target joints by this
+  squeeze_offset: 0.25   # rad: the servos then aim this far beyond the target joints
