@@ -134,3 +134,43 @@ def test_panda_recovers_the_configuration_when_q7_is_given(panda):
 def test_bad_poses_raise(ur5, bad, message):
     with pytest.raises(ValueError, match=message):
         ur5.ik(bad)
+
+
+def _dls_config(tmp_path, urdf="example-robot-data:ur_description/urdf/ur10_robot.urdf", extra=""):
+    """A new arm described by its URDF and a YAML file only: no new code."""
+    from armaware_ros.kinematics.config_paths import find_config
+
+    text = find_config("arms", "ur5").read_text()
+    text = text.replace("example-robot-data:ur_description/urdf/ur5_robot.urdf", urdf)
+    start, end = text.index("\nik:\n") + 1, text.index("spheres: ur5_spheres.yaml")
+    text = text[:start] + f"ik:\n  solver: dls\n  num_solutions: 6\n{extra}\n" + text[end:]
+    path = tmp_path / "ur10_dls.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_dls_ik_reaches_poses_of_an_arm_given_only_by_urdf(tmp_path):
+    arm = load_arm(_dls_config(tmp_path), with_spheres=False)
+    q = random_q(arm, 60)
+    x = arm.wrist_pose(q)
+    sol = arm.ik(x)
+    assert sol.q.shape == (60, 6, 6)
+    # measured 85-88 % with 6 seeds and 40 iterations on uniformly random joint samples
+    assert sol.exact.any(dim=1).float().mean() > 0.75
+    assert pose_error(arm, sol, x)[sol.exact].max() < 1e-6
+    # the seed order is fixed: the same call gives the same set
+    assert torch.equal(sol.q, arm.ik(x).q)
+
+
+def test_dls_ik_warm_start_converges_in_a_few_iterations(tmp_path):
+    from armaware_ros.geometry.twist import apply_twist
+
+    arm = load_arm(_dls_config(tmp_path), with_spheres=False)
+    q = random_q(arm, 60)
+    x = arm.wrist_pose(q)
+    first = arm.ik(x)
+    x2 = apply_twist(x, 0.01 * torch.randn(60, 6, dtype=torch.float64))
+    warm = arm.ik(x2, warm_start=first)
+    kept = first.exact & warm.exact
+    assert kept.sum() >= 0.75 * first.exact.sum()  # measured 84-90 % after 6 warm iterations
+    assert pose_error(arm, warm, x2)[warm.exact].max() < 1e-6
