@@ -117,7 +117,14 @@ def test_descending_the_gradient_pulls_unreachable_poses_back(constraint):
 def test_q_star_is_the_argmin_of_f_over_the_solutions_inside_the_limits(constraint):
     arm = constraint.arm
     x = arm.wrist_pose(arm.home + 0.4 * torch.randn(64, arm.dof, dtype=torch.float64))
-    r = constraint.evaluate(x, arm.home, with_gradient=False)
+    r = constraint.evaluate(x, arm.home, with_gradient=False, all_branches=True)
+    pruned = constraint.evaluate(x, arm.home, with_gradient=False)
+    assert torch.equal(pruned.best, r.best) and torch.allclose(pruned.g, r.g, rtol=0, atol=1e-12)
+    assert (pruned.f <= r.f + 1e-12).all()  # pruned branches report a lower bound of f ...
+    eligible = pruned.solutions.within_limits | ~pruned.solutions.within_limits.any(dim=1, keepdim=True)
+    assert (pruned.f >= pruned.g[:, None] - 1e-12)[eligible].all()  # ... that is still no better than q*
+    assert torch.allclose(pruned.f[pruned.evaluated], r.f[pruned.evaluated], rtol=0, atol=1e-12)
+    assert pruned.evaluated.float().mean() < 1.0
     f = torch.where(r.solutions.within_limits, r.f, torch.inf)
     has = r.solutions.within_limits.any(dim=1)
     assert torch.equal(r.best[has], f[has].argmin(dim=1))
@@ -179,7 +186,8 @@ def test_hand_joints_move_the_hand_spheres(constraint):
     closed[[1, 2, 5, 6, 9, 10]] = 1.4
     r_open = constraint.evaluate(x, arm.home, with_gradient=False)
     r_closed = constraint.evaluate(x, arm.home, q_hand=closed.expand(8, -1), with_gradient=False)
-    assert not torch.allclose(r_open.clearance, r_closed.clearance)
+    assert not torch.allclose(r_open.clearance.gather(1, r_open.best[:, None]),
+                              r_closed.clearance.gather(1, r_closed.best[:, None]))
 
 
 def test_bad_constraint_inputs_raise(constraint):

@@ -66,17 +66,17 @@ def test_ur5_branch_order_is_stable_under_small_pose_changes(ur5):
     x = ur5.wrist_pose(q)
     sol = ur5.ik(x)
     sol2 = ur5.ik(apply_twist(x, 1e-4 * torch.randn(200, 6, dtype=torch.float64)))
-    both = sol.exact & sol2.exact
-    delta = (sol2.q - sol.q).abs()
-    delta = torch.minimum(delta, 2 * math.pi - delta).amax(-1)  # angles compared on the circle
-    # away from the wrist singularity (|sin q5| small) a 1e-4 pose change moves each branch by ~1e-3
-    regular = both & (torch.sin(sol.q[..., 4]).abs() > 0.05)
-    assert regular.sum() > 1000
-    # no branch swaps (those jump by radians); near shoulder / elbow singularities a branch
-    # moves fast, elsewhere by ~1e-3
-    assert delta[regular].max() < 0.5
-    assert delta[regular].median() < 2e-3
-    assert delta[regular].quantile(0.99) < 0.05
+    both = sol.exact.all(dim=1) & sol2.exact.all(dim=1)
+    assert both.sum() > 100
+
+    def circle_distance(a, b):
+        d = (a - b).abs()
+        return torch.minimum(d, 2 * math.pi - d).amax(-1)
+
+    # each branch of the perturbed pose is nearest to the same-index branch of the original
+    cross = circle_distance(sol2.q[both][:, :, None], sol.q[both][:, None, :])  # (n, k_new, k_old)
+    assert torch.equal(cross.argmin(dim=2), torch.arange(8).expand(int(both.sum()), 8))
+    assert cross.diagonal(dim1=1, dim2=2).median() < 2e-3
 
 
 def test_ur5_unreachable_poses_give_finite_flagged_nearest_configurations(ur5):

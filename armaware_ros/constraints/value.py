@@ -60,13 +60,15 @@ class ConstraintResult:
     f_reach: torch.Tensor  # (B, K)
     f_colli: torch.Tensor  # (B, K)
     f_joint: torch.Tensor  # (B, K)
-    clearance: torch.Tensor  # (B, K) d: smallest sphere SDF value (m, negative = penetration)
+    clearance: torch.Tensor  # (B, K) d: smallest sphere SDF value (m, negative = penetration), capped;
+    #                          +inf for branches pruned because they cannot be q* (see `evaluated`)
     best: torch.Tensor  # (B,) index of q* in the solution set
     q_star: torch.Tensor  # (B, dof)
     g: torch.Tensor  # (B,) f(x, q*)
     f_c: torch.Tensor  # (B,) alpha f_reach + (1 - alpha) f_colli at q*, for the lambda_c update
     position_error: torch.Tensor  # (B,) |p_fk(q*) - p_x| (m)
     rotation_error: torch.Tensor  # (B,) angle of R_fk(q*) R_x^T (rad)
+    evaluated: torch.Tensor | None = None  # (B, K) clearance computed; else f is a lower bound
     closest_sphere: torch.Tensor | None = None  # (B,) index into RobotSpheres of the sphere giving d at q*
     grad_twist: torch.Tensor | None = None  # (B, 6) grad g as a twist covector
 
@@ -110,34 +112,76 @@ class ArmConstraint:
         d, arg = (sdf - self.spheres.radius.to(sdf)).min(dim=-1)
         return d.clamp_max(self.weights.cap), arg
 
+    def _clearance_rows(self, fk, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
+        """Clearance of the configurations `rows` (indices into the flattened (B, K) batch)."""
+        R = fk.R.reshape(-1, *fk.R.shape[2:])[rows].unsqueeze(1)
+        p = fk.p.reshape(-1, *fk.p.shape[2:])[rows].unsqueeze(1)
+        hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
+        d, s = self.grouped.query(self.scene, type(fk)(R, p), hand, self.weights.cap)
+        return d[:, 0], s[:, 0]
+
     def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
-              lambda_c: torch.Tensor, brute_force: bool = False,
-              exact_branch: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        """f and its parts for x (B, 4, 4) and q (B, K, dof); with brute_force, differentiable in x and q."""
+              lambda_c: torch.Tensor, brute_force: bool = False, exact_branch: torch.Tensor | None = None,
+              prune_penalty: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """f and its parts for x (B, 4, 4) and q (B, K, dof); with brute_force, differentiable in x and q.
+
+        prune_penalty (B, K) (0 or inf: the q* eligibility): evaluate the clearance only of the
+        branches that can be q*. f_colli >= f_colli(cap) >= 0, so a branch whose reach and
+        joint terms alone already exceed the f of another branch cannot be the argmin; its
+        f is then reported as that lower bound and its clearance as +inf (`evaluated` False).
+        """
         w = self.weights
         with self._stage("fk_jacobian"):
             fk = self.arm.fk(q)
         wf = self.arm.wrist_frame
         e, one_minus_cos = costs.reach_error(fk.R[..., wf, :, :], fk.p[..., wf, :], x.unsqueeze(1))
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
+        f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
+        lc = lambda_c.unsqueeze(1)
+        B, K = q.shape[:2]
+        evaluated = torch.ones(B, K, dtype=torch.bool)
         with self._stage("sdf"):
             if brute_force:
                 d, arg = self.clearance_brute_force(fk, hand_local)
-            else:
+            elif prune_penalty is None:
                 d, arg = self.clearance(fk, hand_local, exact_branch)
-        f_colli = costs.collision_cost(d, w.kappa)
-        f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
-        lc = lambda_c.unsqueeze(1)
+            else:
+                base = lc * w.alpha * f_reach + w.lambda_s * f_joint
+                floor = lc * (1.0 - w.alpha) * costs.collision_cost(torch.tensor(w.cap, dtype=q.dtype), w.kappa)
+                select = base + prune_penalty
+                first = select.argmin(dim=1)
+                rows = torch.arange(B) * K + first
+                d0, s0 = self._clearance_rows(fk, hand_local, rows, K)
+                f0 = base.gather(1, first[:, None]).squeeze(1) + lc[:, 0] * (1.0 - w.alpha) * costs.collision_cost(
+                    d0, w.kappa)
+                candidate = select + floor < f0[:, None]
+                candidate.view(-1)[rows] = False
+                more = candidate.view(-1).nonzero().flatten()
+                d = torch.full((B * K,), torch.inf, dtype=q.dtype)
+                arg = torch.full((B * K,), -1, dtype=torch.long)
+                d[rows], arg[rows] = d0, s0
+                if more.numel():
+                    d[more], arg[more] = self._clearance_rows(fk, hand_local, more, K)
+                evaluated = torch.zeros(B * K, dtype=torch.bool)
+                evaluated[rows] = True
+                evaluated[more] = True
+                d, arg, evaluated = d.view(B, K), arg.view(B, K), evaluated.view(B, K)
+        f_colli = costs.collision_cost(torch.where(evaluated, d, torch.full_like(d, w.cap)), w.kappa)
         f_c = w.alpha * f_reach + (1.0 - w.alpha) * f_colli
         return dict(f=lc * f_c + w.lambda_s * f_joint, f_c=f_c, f_reach=f_reach, f_colli=f_colli, f_joint=f_joint,
-                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, fk=fk)
+                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, fk=fk, evaluated=evaluated)
 
     # ------------------------------------------------------------------ value and gradient
     def evaluate(self, x: torch.Tensor, q_cur: torch.Tensor, lambda_c: float | torch.Tensor = 1.0,
                  q_hand: torch.Tensor | None = None, with_gradient: bool = True,
-                 solutions: IkSolutions | None = None) -> ConstraintResult:
+                 solutions: IkSolutions | None = None, all_branches: bool = False) -> ConstraintResult:
         """x (B, 4, 4) wrist poses in the arm base frame; q_cur (dof,) or (B, dof);
-        q_hand (B, hand dof) or None for the hand's open pose; lambda_c scalar or (B,)."""
+        q_hand (B, hand dof) or None for the hand's open pose; lambda_c scalar or (B,).
+
+        g, q* and grad g are exact either way. Without all_branches, the clearance is only
+        computed for branches that can still be q* (see `costs`); all_branches computes f
+        and the clearance of every branch of Q(x).
+        """
         check_poses(x, "wrist poses")
         B, dtype = x.shape[0], x.dtype
         check_joints(q_cur, self.arm.dof, "q_cur")
@@ -147,12 +191,12 @@ class ArmConstraint:
         if solutions is None:
             with self._stage("ik"):
                 solutions = self.arm.ik(x, q_ref=q_cur)
-        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, exact_branch=solutions.exact)
-
         # q*: prefer configurations inside the joint limits.
         penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
                               torch.inf, 0.0).to(dtype)
-        best = (c["f"] + penalty).argmin(dim=1)
+        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, exact_branch=solutions.exact,
+                       prune_penalty=None if all_branches else penalty)
+        best = (c["f"] + penalty + torch.where(c["evaluated"], 0.0, torch.inf)).argmin(dim=1)
         pick = best[:, None]
         q_star = solutions.q.to(dtype).gather(1, pick[..., None].expand(-1, 1, self.arm.dof)).squeeze(1)
         e_star = c["e"].gather(1, pick[..., None].expand(-1, 1, 6)).squeeze(1)
@@ -162,7 +206,7 @@ class ArmConstraint:
             clearance=c["d"], best=best, q_star=q_star, g=c["f"].gather(1, pick).squeeze(1),
             f_c=c["f_c"].gather(1, pick).squeeze(1), position_error=e_star[:, :3].norm(dim=-1),
             rotation_error=torch.acos((1.0 - omc).clamp(-1.0, 1.0)),
-            closest_sphere=c["sphere"].gather(1, pick).squeeze(1),
+            closest_sphere=c["sphere"].gather(1, pick).squeeze(1), evaluated=c["evaluated"],
         )
         if with_gradient:
             d_star = c["d"].gather(1, pick).squeeze(1)

@@ -64,6 +64,17 @@ class KinematicTree:
         origins = np.stack([np.eye(4)] + [j.origin for j in joints])
         axes = np.stack([np.array([0.0, 0.0, 1.0])] + [j.axis for j in joints])
         K = np.stack([_skew(a) for a in axes])
+        # Joints about a coordinate axis (all of UR, Panda, Allegro) rotate two columns of the
+        # frame in place, much cheaper than a batched 3x3 product: (i, j, sign) per frame.
+        self._column_pair: list[tuple[int, int, float] | None] = [None]
+        for a in axes[1:]:
+            k = int(np.argmax(np.abs(a)))
+            if abs(abs(a[k]) - 1.0) < 1e-12:
+                i, j = [(1, 2), (2, 0), (0, 1)][k]
+                self._column_pair.append((i, j, float(np.sign(a[k]))))
+            else:
+                self._column_pair.append(None)
+        self._origin_identity = [bool(np.allclose(o[:3, :3], np.eye(3))) for o in origins]
         self._origin_R = torch.tensor(origins[:, :3, :3])
         self._origin_t = torch.tensor(origins[:, :3, 3])
         self._axis = torch.tensor(axes)
@@ -112,13 +123,21 @@ class KinematicTree:
         Rs, ps = [eye], [torch.zeros(*batch, 3, dtype=q.dtype, device=q.device)]
         for f in range(1, len(self.frame_names)):
             Rp, pp = Rs[self._parent[f]], ps[self._parent[f]]
-            R = Rp @ oR[f]
+            R = Rp if self._origin_identity[f] else Rp @ oR[f]
             p = pp + (Rp @ ot[f].unsqueeze(-1)).squeeze(-1)
             qi = self._q[f]
             if qi >= 0:
                 angle = q[..., qi, None, None]
                 if self._prismatic[f]:
                     p = p + angle[..., 0] * (R @ axis[f].unsqueeze(-1)).squeeze(-1)
+                elif self._column_pair[f] is not None:
+                    # R Rot_k(t): columns i, j turn by t about column k (sign: axis direction).
+                    i, j, sign = self._column_pair[f]
+                    c, s = torch.cos(q[..., qi, None]), sign * torch.sin(q[..., qi, None])
+                    ci, cj = R[..., :, i], R[..., :, j]
+                    cols = [R[..., :, 0], R[..., :, 1], R[..., :, 2]]
+                    cols[i], cols[j] = c * ci + s * cj, c * cj - s * ci
+                    R = torch.stack(cols, dim=-1)
                 else:
                     R = R @ (eye + torch.sin(angle) * K[f] + (1.0 - torch.cos(angle)) * K2[f])
             Rs.append(R)
