@@ -61,6 +61,15 @@ def test_ddim_schedule_and_exact_reconstruction():
     assert torch.allclose(x, x0, atol=1e-4)
 
 
+def test_clipped_step_keeps_x0_in_range():
+    sch = DDIMScheduler(num_inference_steps=10, clip_sample=[3.0] * 3 + [1.0] * 6)
+    x = torch.full((2, 9), 5.0)
+    out = sch.step(torch.full((2, 9), -50.0), 999, x)
+    assert out.pred_original_sample[:, :3].max() <= 3.0 and out.pred_original_sample[:, 3:].max() <= 1.0
+    abar = out.alpha_bar_t
+    assert torch.allclose(x, abar**0.5 * out.pred_original_sample + (1 - abar) ** 0.5 * out.pred_noise, atol=1e-4)
+
+
 def test_scheduler_rejects_bad_settings():
     with pytest.raises(ValueError, match="num_inference_steps"):
         DDIMScheduler(num_inference_steps=0)
@@ -96,9 +105,10 @@ def test_shipped_weights_give_finite_poses_with_rotations(sampler):
     assert torch.allclose(R @ R.transpose(1, 2), torch.eye(3).expand(64, 3, 3), atol=1e-4)
     assert torch.allclose(torch.linalg.det(R), torch.ones(64), atol=1e-4)
     assert ((out.scores >= 0) & (out.scores <= 1)).all()
-    # wrists stay near the object (within 30 cm of the cloud centroid)
+    # wrists stay near the object: x0_hat is clipped to 0.3 m per axis from the centroid
     centre = torch.as_tensor(box_cloud()).mean(0)
-    assert (out.wrist_poses[:, :3, 3] - centre).norm(dim=1).max() < 0.3
+    assert (out.wrist_poses[:, :3, 3] - centre).abs().max() <= 0.3 + 1e-4
+    assert (out.wrist_poses[:, :3, 3] - centre).norm(dim=1).median() < 0.15
 
 
 def test_sampling_is_reproducible_for_a_seed(sampler):

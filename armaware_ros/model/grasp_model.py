@@ -39,6 +39,8 @@ class GraspModelConfig:
     beta_start: float = 1e-4
     beta_end: float = 0.02
     num_inference_steps: int = 10
+    # bound on |x0_hat| per dimension while sampling: 0.3 m from the centroid, rot6d in [-1, 1]
+    sample_clip: list[float] | None = field(default_factory=lambda: [3.0, 3.0, 3.0] + [1.0] * 6)
 
     @classmethod
     def from_dict(cls, d: dict) -> GraspModelConfig:
@@ -68,7 +70,8 @@ class GraspModel(nn.Module):
     def make_scheduler(self, num_inference_steps: int | None = None) -> DDIMScheduler:
         c = self.config
         return DDIMScheduler(
-            c.num_train_timesteps, c.beta_start, c.beta_end, num_inference_steps or c.num_inference_steps
+            c.num_train_timesteps, c.beta_start, c.beta_end, num_inference_steps or c.num_inference_steps,
+            clip_sample=c.sample_clip,
         )
 
     def fit_joint_statistics(self, joints: torch.Tensor) -> None:

@@ -49,6 +49,7 @@ class DDIMScheduler:
         beta_end: float = 0.02,
         num_inference_steps: int = 10,
         eta: float = 0.0,
+        clip_sample: list[float] | None = None,
     ):
         if num_train_timesteps < 2:
             raise ValueError("num_train_timesteps must be at least 2")
@@ -58,6 +59,8 @@ class DDIMScheduler:
         self.beta_start = beta_start
         self.beta_end = beta_end
         self.eta = eta
+        # optional per-dimension bound |x0_hat| <= clip_sample (diffusers' clip_sample, per dim)
+        self.clip_sample = None if clip_sample is None else torch.as_tensor(clip_sample, dtype=torch.float32)
         betas = torch.linspace(beta_start, beta_end, num_train_timesteps, dtype=torch.float64)
         self.betas = betas
         self.alphas_cumprod = torch.cumprod(1.0 - betas, dim=0)
@@ -70,6 +73,7 @@ class DDIMScheduler:
             "beta_end": self.beta_end,
             "num_inference_steps": self.num_inference_steps,
             "eta": self.eta,
+            "clip_sample": None if self.clip_sample is None else self.clip_sample.tolist(),
         }
 
     # ---- training -------------------------------------------------------------------
@@ -118,14 +122,20 @@ class DDIMScheduler:
     ) -> DDIMStepOutput:
         """DDIM update from `timestep` to the next inference timestep.
 
-        model_output is the predicted noise eps_theta(x_t, O, t). With eta > 0 the step is
-        stochastic and draws its noise from `generator`.
+        model_output is the predicted noise eps_theta(x_t, O, t). With clip_sample set, x0_hat
+        is clamped per dimension and the noise recomputed from it (pred_noise is that noise).
+        With eta > 0 the step is stochastic and draws its noise from `generator`.
         """
         prev_t = self.previous_timestep(timestep)
         abar_t = self.alpha_bar(timestep)
         abar_prev = self.alpha_bar(prev_t)
         beta_t = 1.0 - abar_t / abar_prev
         x0_hat = self.predict_original(sample, model_output, timestep)
+        if self.clip_sample is not None:
+            # keep x0_hat inside the data's range and use the noise consistent with it
+            bound = self.clip_sample.to(sample.dtype)
+            x0_hat = torch.maximum(torch.minimum(x0_hat, bound), -bound)
+            model_output = (sample - abar_t**0.5 * x0_hat) / (1.0 - abar_t) ** 0.5
         sigma = self.eta * ((1.0 - abar_prev) / (1.0 - abar_t) * beta_t) ** 0.5 if self.eta > 0 else 0.0
         direction = max(1.0 - abar_prev - sigma**2, 0.0) ** 0.5 * model_output
         prev = abar_prev**0.5 * x0_hat + direction
