@@ -115,9 +115,12 @@ class GroupedClearance:
         table = self.local_table(hand_local, dtype)
         ctx = _Context(self, scene, R, p, table, K, dtype)
 
+        d = torch.full((N,), cap, dtype=dtype)
+        if K == 1 or exact_branch is None:  # nothing to share between branches: one pass
+            d, sphere = ctx.min_over(torch.arange(N), torch.arange(len(self.body_member)), d)
+            return d.reshape(B, K), sphere.reshape(B, K)
         rigid = self.rigid_body.nonzero().flatten()
         moving = (~self.rigid_body).nonzero().flatten()
-        d = torch.full((N,), cap, dtype=dtype)
         sphere = torch.full((N,), -1, dtype=torch.long)
         if rigid.numel():
             rep = torch.arange(N)
