@@ -65,13 +65,16 @@ def time_own_fk(arm, q: torch.Tensor, repeats: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
-def bench_arm(name: str, poses: int, repeats: int, dtype: torch.dtype) -> dict:
+def bench_arm(name: str, poses: int, repeats: int, dtype: torch.dtype, compile_sdf: bool = False) -> dict:
     arm = load_arm(name)
     scene = load_scene("bench_six_obstacles")
+    if compile_sdf:
+        scene.compile_distance()
     constraint = ArmConstraint(arm, scene, ConstraintWeights())
     x = bench_poses(arm, poses, seed=0, dtype=dtype)
     q_cur = arm.home.to(dtype)
-    constraint.evaluate(x, q_cur)  # warm-up (allocations, caches)
+    for _ in range(3 if compile_sdf else 1):  # warm-up (allocations, caches, compilation)
+        constraint.evaluate(x, q_cur)
     totals, cpu, stages = [], [], []
     for _ in range(repeats):
         constraint.stage_seconds = {}
@@ -112,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--dtype", choices=["float32", "float64"], default="float32")
     parser.add_argument("--arms", nargs="+", default=["ur5", "panda"])
+    parser.add_argument("--compile-sdf", action="store_true",
+                        help="also time with Scene.compile_distance() (torch.compile of the primitive SDFs)")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results" / "constraints_bench.json")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -121,6 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.arms:
         report[name] = bench_arm(name, args.poses, args.repeats, dtype)
         print(name, json.dumps(report[name]))
+        if args.compile_sdf:
+            report[name]["compiled_sdf"] = bench_arm(name, args.poses, args.repeats, dtype, compile_sdf=True)
+            report[name]["compiled_sdf"].pop("fk_all_links_ms")
+            print(name, "compiled", json.dumps(report[name]["compiled_sdf"]))
     report["setup"] = {
         "poses": args.poses, "dtype": args.dtype, "torch_threads": args.threads, "cpu_count": os.cpu_count(),
         "scene": "config/scenes/bench_six_obstacles.yaml",

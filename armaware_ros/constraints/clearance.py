@@ -162,12 +162,14 @@ class _Context:
         self.group_centre, self.group_radius = _bounds(table[:, owner.member], self.radius[owner.member])
         self.group_frame = self.frame[owner.member[:, 0]]
 
-    def _world(self, n: torch.Tensor, members: torch.Tensor) -> torch.Tensor:
-        """Centres (P, M, 3) of member spheres (P, M) for configurations n (P,)."""
+    def _world(self, n: torch.Tensor, g: torch.Tensor, members: torch.Tensor) -> torch.Tensor:
+        """Centres (P, M, 3) of the member spheres (P, M) of groups g (P,) for configurations n (P,).
+
+        All members of a group hang on one frame, so one rotation per pair suffices."""
         rows = (n // self.K) if self.per_pose else torch.zeros_like(n)
-        f = self.frame[members]
-        return (self.R[n[:, None], f] @ self.table[rows[:, None], members].unsqueeze(-1)).squeeze(-1) + \
-            self.p[n[:, None], f]
+        f = self.group_frame[g]
+        local = self.table[rows[:, None], members]
+        return local @ self.R[n, f].transpose(-1, -2) + self.p[n, f].unsqueeze(1)
 
     def _bound(self, n: torch.Tensor, ids: torch.Tensor, centre, radius, frame) -> torch.Tensor:
         rows = (n // self.K) if self.per_pose else torch.zeros_like(n)
@@ -175,8 +177,9 @@ class _Context:
         world = (self.R[n, f] @ centre[rows, ids].unsqueeze(-1)).squeeze(-1) + self.p[n, f]
         return self.scene.distance(world) - radius[rows, ids]
 
-    def _exact(self, n: torch.Tensor, members: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        world = self._world(n, members)
+    def _exact(self, n: torch.Tensor, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        members = self.o.member[g]
+        world = self._world(n, g, members)
         d = self.scene.distance(world.reshape(-1, 3)).reshape(members.shape) - self.radius[members]
         best, arg = d.min(dim=1)
         return best, members.gather(1, arg[:, None]).squeeze(1)
@@ -212,7 +215,7 @@ class _Context:
         unique_rows = torch.ones_like(fi, dtype=torch.bool)
         unique_rows[1:] = fi[1:] != fi[:-1]
         fi, fg = fi[unique_rows], fg[unique_rows]
-        d_first, s_first = self._exact(rows[fi], o.member[fg])
+        d_first, s_first = self._exact(rows[fi], fg)
         better = d_first < d[fi]
         d = d.index_put((fi[better],), d_first[better])
         sphere = sphere.index_put((fi[better],), s_first[better])
@@ -221,7 +224,7 @@ class _Context:
         rest = (group_bound < d[i]) & ~done[i, g]
         i, g = i[rest], g[rest]
         if i.numel():
-            d_pair, s_pair = self._exact(rows[i], o.member[g])
+            d_pair, s_pair = self._exact(rows[i], g)
             d_new = d.scatter_reduce(0, i, d_pair, reduce="amin")
             winner = (d_pair < d[i]) & (d_pair == d_new[i])
             sphere = sphere.index_put((i[winner],), s_pair[winner])
