@@ -244,6 +244,17 @@ def aggregate(results: list[dict], labels: list[str], joint_proximity: bool) -> 
     return methods
 
 
+def _model_metadata(model: str) -> dict:
+    """Dataset, training steps and objects of the weights (from the file), for the report."""
+    if model == "synthetic":
+        return {"synthetic": True}
+    import torch
+
+    blob = torch.load(model, map_location="cpu", weights_only=True)
+    meta = blob.get("metadata") or {}
+    return {k: meta.get(k) for k in ("dataset_version", "steps", "train_objects", "train_grasps", "training_command")}
+
+
 def markdown_table(report: dict) -> str:
     lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
              f"`{report['command']}`", "",
@@ -349,6 +360,7 @@ def main(argv: list[str] | None = None) -> int:
         "grasps_per_object": args.grasps_per_object,
         "seed": args.seed,
         "model": model if model == "synthetic" else os.path.relpath(model, REPO_ROOT),
+        "model_metadata": _model_metadata(model),
         "gsr": not args.no_gsr,
         "methods": aggregate(results, labels, joint),
     }

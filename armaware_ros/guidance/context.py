@@ -85,8 +85,28 @@ class SamplingContext:
 
     # ---- per-step pieces ----------------------------------------------------------------
     def poses(self, v: torch.Tensor) -> torch.Tensor:
+        """Base-frame poses of normalized vectors. A 6-D part whose two vectors are (nearly)
+        parallel or zero has no Gram-Schmidt rotation; such rows (rare, from the noisy x0_hat
+        of the first steps) get the nearest rotation of their matrix (SVD), or the identity,
+        and are flagged in `self.degenerate` so that they receive no guidance."""
         with self.timer("conversion"):
-            return self.cond.normalizer.to_matrix(v).to(torch.float64)
+            X = self.cond.normalizer.to_matrix(v).to(torch.float64)
+            R = X[:, :3, :3]
+            err = (R.transpose(-1, -2) @ R - torch.eye(3, dtype=R.dtype)).abs().flatten(1).amax(dim=1)
+            bad = ~torch.isfinite(X).flatten(1).all(dim=1) | (err > 1e-6) | (torch.linalg.det(R) < 0.5)
+            self.degenerate = bad
+            if bad.any():
+                Rb = torch.nan_to_num(R[bad])
+                U, _, Vh = torch.linalg.svd(Rb)
+                D = torch.ones(Rb.shape[0], 3, dtype=R.dtype)
+                D[:, 2] = torch.sign(torch.linalg.det(U @ Vh))
+                fixed = U @ torch.diag_embed(D) @ Vh
+                ok = torch.isfinite(fixed).flatten(1).all(dim=1) & (torch.linalg.det(fixed) > 0.5)
+                fixed[~ok] = torch.eye(3, dtype=R.dtype)
+                X = X.clone()
+                X[bad, :3, :3] = fixed
+                X[bad, :3, 3] = torch.nan_to_num(X[bad, :3, 3])
+            return X
 
     def hand_joints(self, v: torch.Tensor) -> torch.Tensor:
         with self.timer("predict_joints"), torch.inference_mode():
@@ -99,7 +119,7 @@ class SamplingContext:
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
         with self.timer("constraints"):
-            return self.constraints.evaluate(
+            value = self.constraints.evaluate(
                 X,
                 self.weights(lambda_c, all_on),
                 q_cur=self.q_cur,
@@ -107,6 +127,12 @@ class SamplingContext:
                 num_ik_solutions=self.options.num_ik_solutions,
                 gradient=gradient,
             )
+        if gradient and self.degenerate.any():
+            keep = (~self.degenerate).to(torch.float64)[:, None]
+            value.grad_hard_twist = value.grad_hard_twist * keep
+            value.grad_soft_twist = value.grad_soft_twist * keep
+            value.grad_twist = value.grad_twist * keep
+        return value
 
     def vector_gradient(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
         """Twist gradient at the poses of v -> clipped dg/dv (B, 9), with the optional projection."""

@@ -1,14 +1,15 @@
-# S2 room corner (paper Appendix A-A; geometry ours). The object stands on a table block
-# (top z = 0) close to the corner of two walls: a back wall (inner face x = 0.76) and a side
-# wall (inner face y = 0.26), both 0.8 m high.
+# S2 room corner (paper Appendix A-A; geometry ours). The object stands on a small stand
+# (0.12 x 0.12 m top at z = 0.2 m) close to the corner of two walls 0.9 m high: a back wall
+# with its inner face at x = 0.74 m and a side wall with its inner face at y = 0.24 m.
 name: s2_corner
 frame: base
-support: table
+support: stand
 placement:
-  x: [0.62, 0.68]
-  y: [0.13, 0.18]
+  x: [0.60, 0.64]
+  y: [0.10, 0.14]
   yaw: [0.0, 6.283185307179586]
 obstacles:
-  - {id: table, type: box, size: [0.6, 0.9, 0.4], pose: {xyz: [0.55, 0.0, -0.2]}}
-  - {id: back_wall, type: box, size: [0.04, 1.0, 0.8], pose: {xyz: [0.78, 0.0, 0.4]}}
-  - {id: side_wall, type: box, size: [0.6, 0.04, 0.8], pose: {xyz: [0.5, 0.28, 0.4]}}
+  - {id: table, type: box, size: [0.6, 0.9, 0.4], pose: {xyz: [0.5, 0.0, -0.2]}}
+  - {id: stand, type: box, size: [0.12, 0.12, 0.2], pose: {xyz: [0.62, 0.12, 0.1]}}
+  - {id: back_wall, type: box, size: [0.04, 1.0, 0.9], pose: {xyz: [0.76, 0.0, 0.45]}}
+  - {id: side_wall, type: box, size: [0.6, 0.04, 0.9], pose: {xyz: [0.5, 0.26, 0.45]}}

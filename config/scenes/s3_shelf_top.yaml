@@ -1,17 +1,16 @@
-# S3 shelf top (paper Appendix A-A; geometry ours). The object stands on the top board of
-# a shelf (top face z = 0.45) inside the shelf's top compartment: side panels at y = +-0.2,
-# a back panel at x = 0.84, and the compartment's ceiling at z = 0.68.
+# S3 shelf top (paper Appendix A-A; geometry ours). The object stands at the front edge of
+# the top of a shelf cabinet (top face z = 0.4 m, front face x = 0.6 m), between side panels
+# (inner faces y = +-0.15 m) and a back panel (x = 0.8 m) that rise 0.35 m above the top.
 name: s3_shelf_top
 frame: base
-support: shelf_board
+support: shelf_top
 placement:
-  x: [0.58, 0.68]
-  y: [-0.05, 0.05]
+  x: [0.62, 0.65]
+  y: [-0.03, 0.03]
   yaw: [0.0, 6.283185307179586]
 obstacles:
-  - {id: shelf_body, type: box, size: [0.4, 0.44, 0.43], pose: {xyz: [0.66, 0.0, 0.215]}}
-  - {id: shelf_board, type: box, size: [0.4, 0.44, 0.02], pose: {xyz: [0.66, 0.0, 0.44]}}
-  - {id: panel_left, type: box, size: [0.4, 0.02, 0.25], pose: {xyz: [0.66, 0.21, 0.565]}}
-  - {id: panel_right, type: box, size: [0.4, 0.02, 0.25], pose: {xyz: [0.66, -0.21, 0.565]}}
-  - {id: panel_back, type: box, size: [0.02, 0.44, 0.25], pose: {xyz: [0.85, 0.0, 0.565]}}
-  - {id: shelf_ceiling, type: box, size: [0.4, 0.44, 0.02], pose: {xyz: [0.66, 0.0, 0.69]}}
+  - {id: shelf_top, type: box, size: [0.22, 0.34, 0.4], pose: {xyz: [0.71, 0.0, 0.2]}}
+  - {id: panel_left, type: box, size: [0.22, 0.02, 0.35], pose: {xyz: [0.71, 0.16, 0.575]}}
+  - {id: panel_right, type: box, size: [0.22, 0.02, 0.35], pose: {xyz: [0.71, -0.16, 0.575]}}
+  - {id: panel_back, type: box, size: [0.02, 0.34, 0.35], pose: {xyz: [0.81, 0.0, 0.575]}}
+  - {id: floor, type: box, size: [1.2, 1.2, 0.4], pose: {xyz: [0.6, 0.0, -0.45]}}
