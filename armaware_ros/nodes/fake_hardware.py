@@ -47,6 +47,8 @@ class FakeHardware(Node):
         self.declare_parameter("joint_state_rate", 50.0, _rate("joint state publishing rate (Hz)"))
         self.declare_parameter("cloud_rate", 1.0, _rate("object cloud publishing rate (Hz)"))
         self.declare_parameter("camera_seed", 0, ParameterDescriptor(description="seed of the camera viewpoint"))
+        self.declare_parameter("start_configuration", [0.0],
+                               ParameterDescriptor(description="arm joints at start and reset; [0.0]: home"))
 
         self._lock = threading.Lock()  # the simulation is stepped by one callback at a time
         self._load(self._p("scene"), self._p("object"), np.asarray(self._p("object_xy"), float), self._p("object_yaw"))
@@ -74,6 +76,11 @@ class FakeHardware(Node):
         camera = None
         if placed is not None:
             camera = ObjectCamera(placed.mesh_table, placed.table_to_base, seed=int(self._p("camera_seed")))
+        start = list(self._p("start_configuration"))
+        if len(start) == robot.arm.dof:
+            robot.reset(np.asarray(start, dtype=np.float64))
+        elif start != [0.0]:
+            raise ValueError(f"start_configuration needs {robot.arm.dof} joint values, got {start}")
         with self._lock:
             self.robot, self.scene_name, self.object_spec, self.camera = robot, scene, object_spec, camera
             self._last_step_time = self.get_clock().now()

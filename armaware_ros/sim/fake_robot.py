@@ -16,6 +16,7 @@ from armaware_ros.sim.grasp_check import GraspCheck
 from armaware_ros.sim.robot_world import RobotWorld
 
 LIFT_HEIGHT_M = 0.10
+PREGRASP_BACKOFF_M = 0.08  # the hand comes in along its palm normal over the last 8 cm
 LIFT_SUCCESS_M = 0.05      # the object must rise at least this much with the hand
 APPROACH_SPEED = 1.0       # rad/s along the largest joint motion of the approach
 CLOSE_TIME_S = 0.6
@@ -149,8 +150,9 @@ class FakeRobot:
 
     # ---- grasp execution --------------------------------------------------------------------
     def execute_grasp(self, q_arm: np.ndarray, hand_joints: np.ndarray) -> ExecutionResult:
-        """Open to the pre-grasp, move along a joint-space line to q_arm, close to the squeeze
-        target, lift the wrist LIFT_HEIGHT_M straight up (IK branch nearest to q_arm)."""
+        """Open to the pre-grasp shape, move along joint-space lines to the pre-grasp pose
+        (PREGRASP_BACKOFF_M back along the palm normal) and on to q_arm, close to the squeeze
+        target, lift the wrist LIFT_HEIGHT_M straight up (IK branches nearest to q_arm)."""
         q_arm = np.asarray(q_arm, dtype=np.float64)
         hand_joints = np.asarray(hand_joints, dtype=np.float64)
         if q_arm.shape != (self.arm.dof,) or not np.all(np.isfinite(q_arm)):
@@ -162,10 +164,14 @@ class FakeRobot:
             raise ValueError(f"hand joints need {len(self.world.hand_joint_names)} values")
         start_object = self.object_position()
         self._move_hand(self.check.pregrasp(hand_joints), 0.3)
-        touched = self._move_arm(q_arm)
+        q_pre = self._nearest_ik(q_arm, self._backed_off(q_arm))
+        touched = self._move_arm(q_pre) if q_pre is not None else set()
+        touched |= self._move_arm(q_arm)
         self._move_hand(self.check.squeeze_target(hand_joints), CLOSE_TIME_S)
         grasp_object = self.object_position()
-        lift = self._lift_configuration(q_arm)
+        target = self.arm.wrist_pose(torch.tensor(q_arm, dtype=torch.float64))
+        target[2, 3] += LIFT_HEIGHT_M
+        lift = self._nearest_ik(q_arm, target)
         if lift is None:
             return ExecutionResult(False, "no IK solution for the lift pose", 0.0, bool(touched), sorted(touched))
         self._move_arm(lift, min_time=1.0)
@@ -183,13 +189,17 @@ class FakeRobot:
             message = f"object not held: it rose {rise * 100:.1f} cm of {LIFT_HEIGHT_M * 100:.0f}"
         return ExecutionResult(success, message, rise, bool(touched), sorted(touched))
 
-    def _lift_configuration(self, q_arm: np.ndarray) -> np.ndarray | None:
+    def _backed_off(self, q_arm: np.ndarray) -> torch.Tensor:
+        T = self.arm.wrist_pose(torch.tensor(q_arm, dtype=torch.float64)).clone()
+        palm_normal = torch.tensor(self.check.hand.config.palm_normal, dtype=torch.float64)
+        T[:3, 3] -= PREGRASP_BACKOFF_M * (T[:3, :3] @ palm_normal)
+        return T
+
+    def _nearest_ik(self, q_arm: np.ndarray, target: torch.Tensor) -> np.ndarray | None:
+        """The valid IK solution of `target` closest to q_arm (largest joint difference), or None."""
         q = torch.tensor(q_arm, dtype=torch.float64)
-        target = self.arm.wrist_pose(q).clone()
-        target[2, 3] += LIFT_HEIGHT_M
         solutions = self.arm.ik(target.unsqueeze(0), q_ref=q.unsqueeze(0))
-        cand = solutions.q[0]
-        ok = solutions.valid[0]
+        cand, ok = solutions.q[0], solutions.valid[0]
         if not bool(ok.any()):
             return None
         dist = (cand - q).abs().max(dim=-1).values
