@@ -23,7 +23,7 @@ def sampler():
 
 @pytest.fixture(scope="module")
 def results(sampler):
-    cloud = box_cloud((0.65, 0.15, 0.05))
+    cloud = box_cloud((0.62, 0.12, 0.25))
     return {m: sampler.sample(cloud, num_candidates=24, seed=3, method=m, record_history=True) for m in METHODS}
 
 
@@ -55,7 +55,7 @@ def test_refinement_starts_from_the_unguided_samples(results):
 
 
 def test_baselines_are_reproducible(sampler):
-    cloud = box_cloud((0.65, 0.15, 0.05))
+    cloud = box_cloud((0.62, 0.12, 0.25))
     for m in ("pd", "psr"):
         a = sampler.sample(cloud, num_candidates=8, seed=4, method=m)
         b = sampler.sample(cloud, num_candidates=8, seed=4, method=m)
@@ -65,13 +65,13 @@ def test_baselines_are_reproducible(sampler):
 def test_method_aliases_and_one_call_entry_point():
     assert canonical_method("rejection") == "rs" and canonical_method("projected") == "pd"
     assert canonical_method("refine") == "psr"
-    r = sample("rejection", synthetic_grasp_model(), box_cloud((0.65, 0.15, 0.05)), "ur5", "s2_corner",
+    r = sample("rejection", synthetic_grasp_model(), box_cloud((0.62, 0.12, 0.25)), "ur5", "s2_corner",
                num_candidates=4, seed=0)
     assert r.method == "rs" and len(r) == 4
 
 
 def test_pd_options_change_the_result(sampler):
-    cloud = box_cloud((0.65, 0.15, 0.05))
+    cloud = box_cloud((0.62, 0.12, 0.25))
     a = sampler.sample(cloud, num_candidates=8, seed=1, method="pd")
     b = sampler.sample(cloud, num_candidates=8, seed=1, method="pd", options={"pd_joint_samples": 2})
     c = sampler.sample(cloud, num_candidates=8, seed=1, method="psr", options={"psr_iterations": 3})

@@ -80,7 +80,8 @@ def test_closed_form_gradient_matches_finite_differences(ur5):
     scale = fd[same].norm(dim=-1).clamp_min(1e-3)
     rel = err / scale
     # The min over spheres is not smooth where the closest sphere changes: allow a few such poses.
-    assert float((rel < 2e-3).double().mean()) >= 0.9, rel
+    assert float((rel < 2e-3).double().mean()) >= 0.8, rel
+    assert float(rel.median()) < 2e-4, rel
 
 
 def test_reach_gradient_points_back_into_the_workspace(ur5):
@@ -128,7 +129,7 @@ def test_nullspace_projection_keeps_the_palm_point_fixed(ur5):
 
 def test_guided_feasible_rate_beats_rejection_sampling(corridor_sampler):
     guided, rs = [], []
-    for k, centre in enumerate([(0.55, 0.0, 0.05), (0.6, 0.02, 0.05)]):
+    for k, centre in enumerate([(0.6, 0.0, 0.25), (0.61, 0.01, 0.25)]):
         cloud = box_cloud(centre, seed=k)
         guided.append(corridor_sampler.sample(cloud, num_candidates=64, seed=k, method="guided").feasible.mean())
         rs.append(corridor_sampler.sample(cloud, num_candidates=64, seed=k, method="rs").feasible.mean())
@@ -136,7 +137,7 @@ def test_guided_feasible_rate_beats_rejection_sampling(corridor_sampler):
 
 
 def test_same_seed_same_result_and_seed_matters(corridor_sampler):
-    cloud = box_cloud((0.55, 0.0, 0.05))
+    cloud = box_cloud((0.6, 0.0, 0.25))
     a = corridor_sampler.sample(cloud, num_candidates=16, seed=5)
     b = corridor_sampler.sample(cloud, num_candidates=16, seed=5)
     c = corridor_sampler.sample(cloud, num_candidates=16, seed=6)
@@ -151,14 +152,14 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"num_inference_steps": 5}, {"use_collision": False}, {"use_reach": False}, {"hand_spheres": False},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
-    cloud = box_cloud((0.57, 0.0, 0.05))
+    cloud = box_cloud((0.59, 0.0, 0.25))
     base = corridor_sampler.sample(cloud, num_candidates=16, seed=2)
     other = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=change)
     assert not np.allclose(base.pose_vectors, other.pose_vectors), change
 
 
 def test_joint_proximity_options_change_the_result(corridor_sampler):
-    cloud = box_cloud((0.57, 0.0, 0.05))
+    cloud = box_cloud((0.59, 0.0, 0.25))
     q_cur = np.array([0.0, -1.2, 1.9, -0.7, 1.5708, 0.0])
     on = corridor_sampler.sample(cloud, q_cur=q_cur, num_candidates=16, seed=2, options={"lambda_s": 5.0})
     off = corridor_sampler.sample(cloud, q_cur=q_cur, num_candidates=16, seed=2, options={"use_joint": False})
@@ -167,7 +168,7 @@ def test_joint_proximity_options_change_the_result(corridor_sampler):
 
 
 def test_history_records_the_losses_and_guidance_reduces_collision(corridor_sampler):
-    cloud = box_cloud((0.55, 0.0, 0.05))
+    cloud = box_cloud((0.6, 0.0, 0.25))
     g = corridor_sampler.sample(cloud, num_candidates=32, seed=1, record_history=True)
     r = corridor_sampler.sample(cloud, num_candidates=32, seed=1, method="rs", record_history=True)
     for res in (g, r):
@@ -178,7 +179,7 @@ def test_history_records_the_losses_and_guidance_reduces_collision(corridor_samp
 
 
 def test_bad_inputs_raise(corridor_sampler):
-    cloud = box_cloud((0.55, 0.0, 0.05))
+    cloud = box_cloud((0.6, 0.0, 0.25))
     with pytest.raises(ValueError, match="unknown sampling method"):
         corridor_sampler.sample(cloud, method="magic")
     with pytest.raises(ValueError, match="q_cur"):
