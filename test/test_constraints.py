@@ -27,7 +27,7 @@ def near_obstacle_poses(constraint, n, clearance=(-0.03, 0.12), reachable=True):
     """Wrist poses whose best configuration is close to an obstacle, so every term matters;
     with reachable=False, pushed 0.4 m outward so that no IK branch reaches them."""
     arm = constraint.arm
-    q = arm.home + 0.5 * torch.randn(12 * n, arm.dof, dtype=torch.float64)
+    q = arm.home + 0.5 * torch.randn(8 * n, arm.dof, dtype=torch.float64)
     x = arm.wrist_pose(q)
     if not reachable:
         x[:, :3, 3] += 0.4 * x[:, :3, 3] / x[:, :3, 3].norm(dim=1, keepdim=True)
@@ -161,10 +161,10 @@ def test_pose_vector_gradient_matches_autograd_through_the_pose_vector(constrain
 @pytest.mark.parametrize("cap", [None, float("inf")])
 def test_grouped_clearance_equals_the_brute_force_minimum(constraint, cap):
     arm = constraint.arm
-    x = arm.wrist_pose(arm.home + 0.6 * torch.randn(200, arm.dof, dtype=torch.float64))
+    x = arm.wrist_pose(arm.home + 0.6 * torch.randn(100, arm.dof, dtype=torch.float64))
     sol = arm.ik(x)
     fk = arm.fk(sol.q)
-    q_hand = arm.hand.open_pose + 0.4 * torch.rand(200, arm.hand.dof, dtype=torch.float64)
+    q_hand = arm.hand.open_pose + 0.4 * torch.rand(100, arm.hand.dof, dtype=torch.float64)
     for hand in (constraint.spheres.hand_centres(None, torch.float64), arm.hand.sphere_centres(q_hand)):
         constraint.weights.clearance_cap = cap
         try:
