@@ -5,9 +5,9 @@ num_inference_steps: 10        # T_N, DDIM steps
 num_ik_solutions: null         # IK branches used (null: all the arm's solver returns: UR5 8, Panda 10)
 gradient_at: x0                # x0: grad g at the predicted clean pose x0_hat (paper default) | xt: at the noisy x_t
 nullspace_projection: false    # project grad g onto the null space of "keep the palm centre fixed"
-gradient_clip: 10.0            # max norm of grad g per candidate in the normalized 9-D pose space (null: off)
-lambda_c_init: 300.0           # initial constraint weight lambda_c
-eta_lambda: 3000.0             # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
+gradient_clip: 1.0             # max norm of grad g per candidate in the normalized 9-D pose space (null: off)
+lambda_c_init: 30.0            # initial constraint weight lambda_c
+eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
 alpha: 0.5                     # f_c = alpha f_reach + (1 - alpha) f_colli
 kappa: 100.0                   # softplus sharpness of f_colli (1/m)
 lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given)

@@ -147,7 +147,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
 
 
 @pytest.mark.parametrize("change", [
-    {"gradient_at": "xt"}, {"nullspace_projection": True}, {"gradient_clip": 1.0}, {"lambda_c_init": 20.0},
+    {"gradient_at": "xt"}, {"nullspace_projection": True}, {"gradient_clip": 5.0}, {"lambda_c_init": 300.0},
     {"eta_lambda": 0.0}, {"alpha": 0.9}, {"kappa": 20.0}, {"lambda_q": 0.5}, {"num_ik_solutions": 2},
     {"num_inference_steps": 5}, {"use_collision": False}, {"use_reach": False}, {"hand_spheres": False},
 ])

@@ -27,9 +27,9 @@ class SamplerOptions:
     num_ik_solutions: int | None = None
     gradient_at: str = "x0"
     nullspace_projection: bool = False
-    gradient_clip: float | None = 10.0
-    lambda_c_init: float = 300.0
-    eta_lambda: float = 3000.0
+    gradient_clip: float | None = 1.0
+    lambda_c_init: float = 30.0
+    eta_lambda: float = 300.0
     alpha: float = 0.5
     kappa: float = 100.0
     lambda_s: float = 1.0
