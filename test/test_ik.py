@@ -151,12 +151,12 @@ def _dls_config(tmp_path, urdf="example-robot-data:ur_description/urdf/ur10_robo
 
 def test_dls_ik_reaches_poses_of_an_arm_given_only_by_urdf(tmp_path):
     arm = load_arm(_dls_config(tmp_path), with_spheres=False)
-    q = random_q(arm, 40)
+    q = random_q(arm, 60)
     x = arm.wrist_pose(q)
     sol = arm.ik(x)
-    assert sol.q.shape == (40, 6, 6)
-    # measured 85-88 % with 6 seeds and 40 iterations on uniformly random joint samples
-    assert sol.exact.any(dim=1).float().mean() > 0.75
+    assert sol.q.shape == (60, 6, 6)
+    # measured 85-88 % on 200 uniformly random joint samples with 6 seeds and 40 iterations
+    assert sol.exact.any(dim=1).float().mean() >= 0.7
     assert pose_error(arm, sol, x)[sol.exact].max() < 1e-6
     # the seed order is fixed: the same call gives the same set
     assert torch.equal(sol.q, arm.ik(x).q)

@@ -99,9 +99,7 @@ class ArmModel:
             check_joints(q_ref, self.dof, "q_ref")
             q_ref = q_ref.to(x).expand(x.shape[0], self.dof)
         T_flange = x @ torch.linalg.inv(self.mount).to(x)
-        if warm_start is not None and hasattr(self.ik_solver, "iterations"):
-            return self.ik_solver.solve(T_flange, q_ref, warm_start=warm_start)
-        return self.ik_solver.solve(T_flange, q_ref)
+        return self.ik_solver.solve(T_flange, q_ref, warm_start=warm_start)
 
 
 def _make_ik_solver(arm: ArmModel, ik: dict):

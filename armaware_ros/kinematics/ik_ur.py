@@ -118,7 +118,8 @@ class UrAnalyticIk:
         self._dh_from_urdf = torch.linalg.inv(urdf_base_from_dh_base.to(torch.float64))
         self.lower, self.upper = lower, upper
 
-    def solve(self, T_flange: torch.Tensor, q_ref: torch.Tensor | None = None) -> IkSolutions:
+    def solve(self, T_flange: torch.Tensor, q_ref: torch.Tensor | None = None, warm_start=None) -> IkSolutions:
+        """Flange poses (B, 4, 4) -> 8 branches; warm_start is ignored (closed form)."""
         from armaware_ros.kinematics.ik_solutions import shift_toward, within_limits
 
         T_dh = self._dh_from_urdf.to(T_flange) @ T_flange
