@@ -109,7 +109,7 @@ class RobotWorld:
     def _add_obstacles(self, spec: mujoco.MjSpec) -> None:
         for ob in self.scene.obstacles:
             kwargs = dict(name=f"obstacle/{ob.id}", pos=ob.pose[:3, 3], quat=_matrix_to_mj_quat(ob.pose[:3, :3]),
-                          rgba=[0.55, 0.55, 0.6, 1.0])
+                          rgba=[0.55, 0.55, 0.6, 0.35])  # see-through, so renders show the robot inside
             if ob.kind == "box":
                 geom = spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=np.asarray(ob.size) / 2, **kwargs)
             elif ob.kind == "sphere":
