@@ -78,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--weights", default=None)
     p.add_argument("--synthetic-model", action="store_true")
     p.add_argument("--no-render", action="store_true")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="sampler option override for the guided run (repeatable)")
+    p.add_argument("--tag", default="", help="suffix of the output files, e.g. 'strong'")
     args = p.parse_args(argv)
     argv_list = sys.argv[1:] if argv is None else argv
     import torch
@@ -99,6 +102,13 @@ def main(argv: list[str] | None = None) -> int:
         path = Path(args.weights) if args.weights else default_weights_path()
         model, model_name = load_grasp_model(path), str(path)
     arm = load_arm(args.arm)
+    overrides = {}
+    for item in args.set:
+        if "=" not in item:
+            raise SystemExit(f"--set {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        overrides[k.strip()] = benchmark._parse_value(v.strip())
+    suffix = f"_{args.tag}" if args.tag else ""
     entry = load_manifest().split("test")[args.object]
     summary = {"command": "python -m armaware_ros.evaluation.case_study " + " ".join(map(shlex.quote, argv_list)),
                "arm": args.arm, "object": entry.id, "model": model_name, "scenes": {}}
@@ -110,10 +120,11 @@ def main(argv: list[str] | None = None) -> int:
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)
         runs = {m: sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=args.seed, method=m,
-                                  record_history=True) for m in ("guided", "rs")}
+                                  options=(overrides or None) if m == "guided" else None, record_history=True)
+                for m in ("guided", "rs")}
         short = bench.name.split("_")[0]
         plot_loss_curves({m: r.history for m, r in runs.items()},
-                         benchmark.IMAGES_DIR / f"case_study_{args.arm}_{short}_losses.png",
+                         benchmark.IMAGES_DIR / f"case_study_{args.arm}{suffix}_{short}_losses.png",
                          f"{args.arm} in {bench.name}, {entry.id}, {args.candidates} candidates, same start noise")
         summary["scenes"][bench.name] = {
             m: {"feasible_pct": 100.0 * float(r.feasible.mean()),
@@ -128,8 +139,9 @@ def main(argv: list[str] | None = None) -> int:
             summary["rendered_candidate"] = i
             for m, r in runs.items():
                 render_robot(arm, bench.scene, r.arm_joints[i], r.hand_joints[i], convex_parts(entry), placement,
-                             benchmark.IMAGES_DIR / f"case_study_{args.arm}_s1_{m}.png")
-    out = benchmark.RESULTS_DIR / f"case_study_{args.arm}.json"
+                             benchmark.IMAGES_DIR / f"case_study_{args.arm}{suffix}_s1_{m}.png")
+    summary["guided_overrides"] = overrides
+    out = benchmark.RESULTS_DIR / f"case_study_{args.arm}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps({s: {m: v["feasible_pct"] for m, v in d.items()} for s, d in summary["scenes"].items()}))
     return 0

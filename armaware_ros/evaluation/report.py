@@ -90,7 +90,12 @@ def case_section(path: Path) -> list[str]:
             lines.append(f"| {scene} | {m} | {_fmt(v['feasible_pct'])} | {v['f_colli'][0]:.4f} -> "
                          f"{v['f_colli'][-1]:.4f} | {v['f_reach'][0]:.4f} -> {v['f_reach'][-1]:.4f} | "
                          f"{v['f_joint'][0]:.4f} -> {v['f_joint'][-1]:.4f} |")
-    for img in sorted((DOCS / "images").glob(f"case_study_{c['arm']}_*.png")):
+    if c.get("guided_overrides"):
+        lines += ["", f"Guided run with {c['guided_overrides']}."]
+    stem = path.stem.replace("case_study_", "")
+    images = [img for scene in ("s1", "b", "r")
+              for img in sorted((DOCS / "images").glob(f"case_study_{stem}_{scene}_*.png"))]
+    for img in images:
         lines += ["", f"![{img.stem}](images/{img.name})"]
     return lines + [""]
 
