@@ -48,7 +48,12 @@ class GraspClient:
     def wait_until_ready(self, timeout_s: float = 10.0) -> bool:
         return self._generate.wait_for_service(timeout_sec=timeout_s)
 
-    def _call(self, client, request, timeout_s: float):
+    def spin_once(self, timeout_sec: float = 0.05) -> None:
+        """Process this client's pending callbacks (for callers that add subscriptions to `node`)."""
+        self._executor.spin_once(timeout_sec=timeout_sec)
+
+    def call(self, client, request, timeout_s: float):
+        """Call any service client created on `node` and wait for its answer."""
         future = client.call_async(request)
         self._executor.spin_until_future_complete(future, timeout_sec=timeout_s)
         if not future.done():
@@ -78,13 +83,13 @@ class GraspClient:
         request.method = method
         request.seed = seed
         request.use_joint_proximity = use_joint_proximity
-        return self._call(self._generate, request, timeout_s)
+        return self.call(self._generate, request, timeout_s)
 
     def execute(self, grasp, timeout_s: float = 120.0):
         """Execute a Grasp on the fake hardware (its ~/execute_grasp service)."""
         if not self._execute.wait_for_service(timeout_sec=10.0):
             raise TimeoutError(f"service {self._execute.srv_name} is not available")
-        return self._call(self._execute, ExecuteGrasp.Request(grasp=grasp), timeout_s)
+        return self.call(self._execute, ExecuteGrasp.Request(grasp=grasp), timeout_s)
 
     def latest_cloud(self, topic: str, timeout_s: float = 10.0) -> np.ndarray:
         """(N, 3) points of the next cloud published on `topic` (sensor-data QoS)."""

@@ -1,0 +1,148 @@
+"""End to end over loopback DDS: fake_hardware + grasp_server + a client, as three processes.
+
+Regrasping with joint proximity, topic-driven regrasping, grasp execution, and the server
+surviving a fake_hardware restart.
+"""
+
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from armaware_interfaces.msg import GraspArray
+from armaware_interfaces.srv import ResetSimulation
+from builtin_interfaces.msg import Duration
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Empty
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import MarkerArray
+
+from armaware_ros.kinematics.arm import load_arm
+from armaware_ros.nodes.client import GraspClient
+from test.ros_processes import node_process
+
+UR5 = load_arm("ur5", with_spheres=False)
+START = [-0.579, -2.338, 2.334, -1.18, -2.282, 2.149]  # config/fake_hardware.yaml
+HARDWARE_ARGS = ("--ros-args", "--params-file", "config/fake_hardware.yaml")
+
+
+class Cell:
+    """The test's view of the cell: a grasp client plus joint-state, grasp and marker listeners."""
+
+    def __init__(self):
+        self.client = GraspClient(node_name="e2e_client")
+        node = self.client.node
+        self.joints: JointState | None = None
+        self.grasps: GraspArray | None = None
+        self.markers: MarkerArray | None = None
+        node.create_subscription(JointState, "/joint_states", lambda m: setattr(self, "joints", m), 10)
+        node.create_subscription(GraspArray, "/grasp_server/grasps", lambda m: setattr(self, "grasps", m), 10)
+        node.create_subscription(MarkerArray, "/grasp_server/markers", lambda m: setattr(self, "markers", m), 10)
+        self.regrasp = node.create_publisher(Empty, "/grasp_server/regrasp", 10)
+        self.trajectory = node.create_publisher(JointTrajectory, "/fake_hardware/joint_trajectory", 10)
+        self._reset = node.create_client(ResetSimulation, "/fake_hardware/reset")
+
+    def reset_hardware(self) -> None:
+        """Back to the start configuration with the object in place (fake_hardware's ~/reset)."""
+        assert self._reset.wait_for_service(timeout_sec=30.0)
+        assert self.client.call(self._reset, ResetSimulation.Request(), 60.0).success
+        start = np.array(START)
+        assert self.spin_until(lambda: np.abs(self.arm_positions() - start).max() < 0.02, 30.0)
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.client.spin_once(timeout_sec=0.05)
+            if predicate():
+                return True
+        return False
+
+    def arm_positions(self) -> np.ndarray:
+        by_name = dict(zip(self.joints.name, self.joints.position, strict=True))
+        return np.array([by_name[n] for n in UR5.joint_names])
+
+    def move_arm(self, q: np.ndarray, seconds: int = 2) -> bool:
+        """Command a joint-space line to q; True if the arm got there. In the corridor a
+        straight joint line can run the arm into a wall, where the simulation stops it."""
+        msg = JointTrajectory(joint_names=list(UR5.joint_names))
+        msg.points = [JointTrajectoryPoint(positions=[float(v) for v in q], time_from_start=Duration(sec=seconds))]
+        self.trajectory.publish(msg)
+        arrived = self.spin_until(lambda: np.abs(self.arm_positions() - q).max() < 0.02, seconds + 3.0)
+        return arrived
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("e2e")
+    rclpy.init()
+    with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, log_path=logs / "hw.log") as hw, \
+            node_process("armaware_ros.nodes.grasp_server", log_path=logs / "server.log") as server:
+        c = Cell()
+        assert c.client.wait_until_ready(120.0), (logs / "server.log").read_text()
+        assert c.spin_until(lambda: c.joints is not None, 120.0), (logs / "hw.log").read_text()
+        c.logs, c.hw, c.server = logs, hw, server
+        yield c
+        c.client.destroy()
+    rclpy.shutdown()
+
+
+def _regrasp_distances(cell: Cell, cloud: np.ndarray, proximity: bool) -> list[float]:
+    cell.reset_hardware()
+    distances = []
+    for k in range(10):
+        # Empty reference: the server takes the latest /joint_states of the fake hardware.
+        response = cell.client.generate(cloud, num_grasps=1, num_candidates=40, use_joint_proximity=proximity,
+                                        seed=200 + k)
+        assert response.success, response.message
+        q_star = np.array(response.grasps[0].arm.position)
+        distances.append(float(np.linalg.norm(q_star - cell.arm_positions())))
+        cell.move_arm(q_star)
+    return distances
+
+
+def test_regrasping_with_joint_proximity_moves_the_arm_less(cell):
+    cloud = cell.client.latest_cloud("/object_cloud", timeout_s=30.0)
+    without = _regrasp_distances(cell, cloud, proximity=False)
+    with_proximity = _regrasp_distances(cell, cloud, proximity=True)
+    print(f"mean joint motion per regrasp: {np.mean(without):.2f} rad without, "
+          f"{np.mean(with_proximity):.2f} rad with joint proximity")
+    assert np.mean(with_proximity) < np.mean(without)
+
+
+def test_topic_driven_regrasp_publishes_grasps_and_markers(cell):
+    cell.grasps = cell.markers = None
+    cell.spin_until(lambda: False, 1.5)  # the server needs a cloud from the topic first
+    cell.regrasp.publish(Empty())
+    assert cell.spin_until(lambda: cell.grasps is not None and cell.markers is not None, 60.0)
+    assert cell.grasps.header.frame_id == "base" and len(cell.grasps.grasps) >= 1
+    assert {m.ns for m in cell.markers.markers} >= {"grasps", "arm"}
+
+
+def test_best_grasp_is_executed_on_the_fake_hardware(cell):
+    cell.reset_hardware()
+    response = cell.client.generate(None, num_grasps=5, num_candidates=40, use_joint_proximity=True, seed=5)
+    assert response.success, response.message
+    outcome = cell.client.execute(response.grasps[0])
+    print(f"execution: success={outcome.success} lift={outcome.lift_height:.3f} m: {outcome.message}")
+    assert outcome.message
+    assert outcome.success == (outcome.lift_height >= 0.05 and not outcome.arm_collision)
+
+
+def test_server_survives_a_fake_hardware_restart(cell):
+    cell.hw.kill()
+    cell.hw.wait()
+    cloud = np.random.default_rng(0).normal(scale=0.03, size=(500, 3)) + [0.57, 0.0, 0.26]
+    assert cell.client.generate(cloud, num_grasps=1, num_candidates=4, seed=1).candidates == 4
+    moved = np.array(START) + np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.3])
+    with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, "-p",
+                      f"start_configuration:={moved.tolist()}", log_path=cell.logs / "hw2.log"):
+        cell.joints = None
+        assert cell.spin_until(lambda: cell.joints is not None and np.abs(cell.arm_positions() - moved).max() < 0.02,
+                               120.0), (cell.logs / "hw2.log").read_text()
+        cell.spin_until(lambda: False, 1.0)
+        latest = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9)
+        explicit = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9,
+                                        reference=JointState(name=list(UR5.joint_names), position=moved.tolist()))
+        assert [g.arm.position for g in latest.grasps] == [g.arm.position for g in explicit.grasps], \
+            "the server did not pick up the restarted hardware's joint states"
+        assert cell.server.poll() is None
