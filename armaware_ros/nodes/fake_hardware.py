@@ -12,17 +12,16 @@ import sys
 import threading
 
 import numpy as np
-import rclpy
 from armaware_interfaces.srv import ExecuteGrasp, ResetSimulation
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, PointCloud2
 from trajectory_msgs.msg import JointTrajectory
 
 from armaware_ros.ros.conversions import MessageValueError, joint_positions
+from armaware_ros.ros.node_runner import spin_node
 from armaware_ros.ros.pointcloud2 import create_cloud_xyz
 from armaware_ros.sim.object_camera import ObjectCamera
 from armaware_ros.sim.sim_setup import build_fake_robot
@@ -147,25 +146,7 @@ class FakeHardware(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = FakeHardware()
-        except (FileNotFoundError, ValueError) as exc:
-            print(f"fake_hardware: cannot start: {exc}", file=sys.stderr)
-            return 1
-        executor = MultiThreadedExecutor(num_threads=3)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return spin_node(FakeHardware, "fake_hardware", args, num_threads=3)
 
 
 if __name__ == "__main__":

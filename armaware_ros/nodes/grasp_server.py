@@ -14,13 +14,11 @@ import threading
 import time
 
 import numpy as np
-import rclpy
 from armaware_interfaces.msg import GraspArray, Obstacle
 from armaware_interfaces.srv import GenerateGrasps
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, PointCloud2
@@ -32,6 +30,7 @@ from armaware_ros.grasp_request import METHODS, GraspRequest
 from armaware_ros.ros.conversions import MessageValueError, joint_positions, transform_to_matrix
 from armaware_ros.ros.grasp_msgs import to_grasp_msgs
 from armaware_ros.ros.marker_msgs import to_marker_array
+from armaware_ros.ros.node_runner import spin_node
 from armaware_ros.ros.obstacle_msgs import obstacle_from_msg
 from armaware_ros.ros.pointcloud2 import PointCloudError, read_xyz
 from armaware_ros.ros.server_params import default_params_file
@@ -269,25 +268,7 @@ def main(args=None) -> int:
     if "--params-file" not in argv:
         # The package's parameter file first, so that the caller's own -p overrides win.
         argv = argv[:1] + ["--ros-args", "--params-file", str(default_params_file()), "--"] + argv[1:]
-    rclpy.init(args=argv)
-    node = None
-    try:
-        try:
-            node = GraspServer()
-        except (FileNotFoundError, ValueError) as exc:
-            print(f"grasp_server: cannot start: {exc}", file=sys.stderr)
-            return 1
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return spin_node(GraspServer, "grasp_server", argv, num_threads=4)
 
 
 if __name__ == "__main__":

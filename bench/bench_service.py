@@ -1,0 +1,86 @@
+"""Service latency of grasp_server: request to response for 40 candidates, guidance on.
+
+    .venv/bin/python bench/bench_service.py --requests 100
+
+Starts grasp_server as its own process (loopback DDS), sends the fake depth camera's cloud
+of a box in S1, and writes docs/results/service_latency.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
+
+import numpy as np  # noqa: E402
+import psutil  # noqa: E402
+import rclpy  # noqa: E402
+
+from armaware_ros.nodes.client import GraspClient  # noqa: E402
+from armaware_ros.sim.object_camera import ObjectCamera  # noqa: E402
+from armaware_ros.sim.sim_setup import build_fake_robot  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--requests", type=int, default=100)
+    parser.add_argument("--candidates", type=int, default=40)
+    parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--scene", default="s1_corridor")
+    parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "service_latency.json"))
+    args = parser.parse_args()
+
+    _, placed = build_fake_robot("ur5", args.scene, "primitive:box:0.05,0.06,0.12", xy=(0.57, 0.0))
+    cloud = ObjectCamera(placed.mesh_table, placed.table_to_base).capture()
+    server = subprocess.Popen([sys.executable, "-m", "armaware_ros.nodes.grasp_server", "--ros-args", "-p",
+                               f"scene:={args.scene}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rclpy.init()
+    client = GraspClient()
+    try:
+        if not client.wait_until_ready(120.0):
+            raise SystemExit("grasp_server did not come up")
+        for i in range(args.warmup):
+            client.generate(cloud, num_grasps=10, num_candidates=args.candidates, seed=i + 1)
+        rss0 = psutil.Process(server.pid).memory_info().rss
+        latency, server_s = [], []
+        for i in range(args.requests):
+            t0 = time.perf_counter()
+            r = client.generate(cloud, num_grasps=10, num_candidates=args.candidates, seed=1000 + i)
+            latency.append(time.perf_counter() - t0)
+            server_s.append(r.elapsed_s)
+            if (i + 1) % 10 == 0:
+                print(f"{i + 1}/{args.requests} requests, p50 so far {np.median(latency) * 1e3:.0f} ms", flush=True)
+        rss1 = psutil.Process(server.pid).memory_info().rss
+    finally:
+        client.destroy()
+        rclpy.shutdown()
+        server.send_signal(2)
+        server.wait(timeout=15)
+    ms = np.array(latency) * 1e3
+    result = {
+        "command": "python bench/bench_service.py " + " ".join(sys.argv[1:]),
+        "candidates": args.candidates,
+        "requests": args.requests,
+        "p50_ms": round(float(np.percentile(ms, 50)), 1),
+        "p99_ms": round(float(np.percentile(ms, 99)), 1),
+        "server_p50_ms": round(float(np.percentile(np.array(server_s) * 1e3, 50)), 1),
+        "rss_growth_pct": round(100.0 * (rss1 / rss0 - 1.0), 2),
+        "cpu": f"{os.cpu_count()} cores",
+        "load_average_1min": round(os.getloadavg()[0], 2),
+    }
+    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
