@@ -37,6 +37,12 @@ setup(
             "grasp_server = armaware_ros.nodes.grasp_server:main",
             "fake_hardware = armaware_ros.nodes.fake_hardware:main",
             "armaware-client = armaware_ros.nodes.client:main",
+            "armaware-spheres = armaware_ros.kinematics.sphere_fit:main",
+            "armaware-bench = armaware_ros.evaluation.benchmark:main",
+            "armaware-sweep = armaware_ros.evaluation.sweep:main",
+            "armaware-case-study = armaware_ros.evaluation.case_study:main",
+            "armaware-throughput = armaware_ros.evaluation.throughput:main",
+            "armaware-results-report = armaware_ros.evaluation.report:main",
         ],
     },
 )

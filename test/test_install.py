@@ -16,7 +16,7 @@ def test_install_into_prefix_has_executables_and_ament_marker(tmp_path):
          "--record", str(tmp_path / "record.txt")],
         cwd=ROOT, check=True, capture_output=True,
     )
-    for exe in ("grasp_server", "armaware-client"):
+    for exe in ("grasp_server", "fake_hardware", "armaware-client", "armaware-bench"):
         assert (prefix / "lib" / "armaware_ros" / exe).is_file(), exe
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / "armaware_ros").is_file()
     assert (prefix / "share" / "armaware_ros" / "package.xml").is_file()
