@@ -39,7 +39,7 @@ def main() -> int:
     parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "service_latency.json"))
     args = parser.parse_args()
 
-    _, placed = build_fake_robot("ur5", args.scene, "primitive:box:0.05,0.06,0.12", xy=(0.57, 0.0))
+    _, placed = build_fake_robot("ur5", args.scene, "primitive:box:0.05,0.06,0.12", xy=(0.6, 0.0))
     cloud = ObjectCamera(placed.mesh_table, placed.table_to_base).capture()
     server = subprocess.Popen([sys.executable, "-m", "armaware_ros.nodes.grasp_server", "--ros-args", "-p",
                                f"scene:={args.scene}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -4,7 +4,7 @@ fake_hardware:
     arm: ur5
     scene: s1_corridor
     object: "primitive:box:0.05,0.06,0.12"
-    object_xy: [0.57, 0.0]
+    object_xy: [0.6, 0.0]
     object_yaw: 0.0
     cloud_rate: 1.0
     joint_state_rate: 50.0

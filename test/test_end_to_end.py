@@ -131,7 +131,7 @@ def test_best_grasp_is_executed_on_the_fake_hardware(cell):
 def test_server_survives_a_fake_hardware_restart(cell):
     cell.hw.kill()
     cell.hw.wait()
-    cloud = np.random.default_rng(0).normal(scale=0.03, size=(500, 3)) + [0.57, 0.0, 0.26]
+    cloud = np.random.default_rng(0).normal(scale=0.03, size=(500, 3)) + [0.6, 0.0, 0.26]
     assert cell.client.generate(cloud, num_grasps=1, num_candidates=4, seed=1).candidates == 4
     moved = np.array(START) + np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.3])
     with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, "-p",

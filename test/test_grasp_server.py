@@ -22,7 +22,7 @@ UR5 = load_arm("ur5", with_spheres=False)
 CLOUD_LIMIT = 5000
 
 
-def object_cloud(spec: str = "primitive:box:0.05,0.06,0.12", xy=(0.57, 0.0), seed: int = 0) -> np.ndarray:
+def object_cloud(spec: str = "primitive:box:0.05,0.06,0.12", xy=(0.6, 0.0), seed: int = 0) -> np.ndarray:
     _, placed = build_fake_robot("ur5", "s1_corridor", spec, xy=xy)
     return ObjectCamera(placed.mesh_table, placed.table_to_base, seed=seed).capture()
 
@@ -120,7 +120,7 @@ def test_bad_input_is_answered_and_the_node_keeps_serving(server, cloud, case):
 
 def test_four_concurrent_clients_get_independent_answers(server):
     _, _, _ = server
-    clouds = [object_cloud(xy=(0.55 + 0.02 * i, 0.0), seed=i) for i in range(4)]
+    clouds = [object_cloud(xy=(0.57 + 0.02 * i, 0.0), seed=i) for i in range(4)]
     alone, together = {}, {}
     clients = [GraspClient(node_name=f"armaware_client_{i}") for i in range(4)]
     try:

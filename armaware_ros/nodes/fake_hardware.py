@@ -39,7 +39,7 @@ class FakeHardware(Node):
         self.declare_parameter("scene", "s1_corridor", ParameterDescriptor(description="scene config name"))
         self.declare_parameter("object", "primitive:box:0.05,0.06,0.12",
                                ParameterDescriptor(description="manifest object id or primitive:<shape>:<sizes>"))
-        self.declare_parameter("object_xy", [0.57, 0.0], ParameterDescriptor(description="object x, y in base (m)"))
+        self.declare_parameter("object_xy", [0.6, 0.0], ParameterDescriptor(description="object x, y in base (m)"))
         self.declare_parameter("object_yaw", 0.0, ParameterDescriptor(description="object yaw (rad)"))
         self.declare_parameter("base_frame", "base", ParameterDescriptor(description="frame of published clouds"))
         self.declare_parameter("cloud_topic", "/object_cloud", ParameterDescriptor(description="cloud topic"))
