@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import statistics
 import sys
@@ -88,7 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--samples", type=int, default=40)
     p.add_argument("--top", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=2, help="torch threads for the speed figure")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads for the speed figure (1: the other jobs on this 2-core machine "
+                        "make 2 threads several times slower)")
     p.add_argument("--cluster-deg", type=float, default=45.0)
     p.add_argument("--out", default=str(REPO / "docs" / "results" / "model.json"))
     p.add_argument("--no-metadata", action="store_true", help="do not add the figures to the weights' JSON")
@@ -166,10 +169,11 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     cloud = torch.as_tensor(clouds[test_entries[0].id][0])
     speed = time_sampling(sampler, cloud, 1000, repeats=7)
+    load = round(os.getloadavg()[0], 2)  # other jobs share the 2 cores
     big = resample_cloud(torch.cat([cloud, cloud + 1e-4 * torch.randn_like(cloud)] * 2), 2048)
     speed_2048 = time_sampling(sampler, big, 1000, repeats=5)
-    torch.set_num_threads(1)
-    speed_1t = time_sampling(sampler, cloud, 1000, repeats=5)
+    torch.set_num_threads(2 if args.threads == 1 else 1)
+    speed_2t = time_sampling(sampler, cloud, 1000, repeats=5)
 
     rot = [o["mean_pairwise_rotation_deg"] for o in per_object]
     clusters = [o["approach_clusters"] for o in per_object]
@@ -197,9 +201,10 @@ def main(argv: list[str] | None = None) -> int:
         "successful_approach_clusters_mean": round(
             float(np.mean([o["clusters_of_successes"] for o in per_object])), 2),
         "sample_1000_s": round(speed["total_s"], 4),
-        "speed": {"threads": args.threads, "input_points": P, **{k: round(v, 4) for k, v in speed.items()},
+        "speed": {"threads": args.threads, "input_points": P, "load_average_1min": load,
+                  **{k: round(v, 4) for k, v in speed.items()},
                   "from_2048_points_s": round(speed_2048["total_s"], 4),
-                  "one_thread_s": round(speed_1t["total_s"], 4)},
+                  "other_thread_count_s": round(speed_2t["total_s"], 4)},
         "bench_wall_s": round(check_time, 1),
         "per_family": {},
         "per_object": per_object,
