@@ -42,9 +42,12 @@ class Cell:
         self.trajectory = node.create_publisher(JointTrajectory, "/fake_hardware/joint_trajectory", 10)
         self._reset = node.create_client(ResetSimulation, "/fake_hardware/reset")
 
+    def hardware_log(self) -> str:
+        return "\n".join(p.read_text()[-3000:] for p in sorted(self.logs.glob("hw*.log")))
+
     def reset_hardware(self) -> None:
         """Back to the start configuration with the object in place (fake_hardware's ~/reset)."""
-        assert self._reset.wait_for_service(timeout_sec=30.0)
+        assert self._reset.wait_for_service(timeout_sec=30.0), "fake_hardware is gone: " + self.hardware_log()
         assert self.client.call(self._reset, ResetSimulation.Request(), 60.0).success
         start = np.array(START)
         assert self.spin_until(lambda: np.abs(self.arm_positions() - start).max() < 0.02, 30.0)

@@ -101,7 +101,11 @@ class FakeHardware(Node):
             camera, pose = self.camera, self.robot.object_pose()
         if camera is None:
             return
-        points = camera.capture(pose)
+        try:
+            points = camera.capture(pose)
+        except RuntimeError as exc:  # e.g. the object was knocked out of view: keep the node alive
+            self.get_logger().warning(f"no object cloud published: {exc}", throttle_duration_sec=5.0)
+            return
         self._cloud_pub.publish(create_cloud_xyz(points, frame_id=self._p("base_frame"),
                                                  stamp=self.get_clock().now().to_msg()))
 
