@@ -35,10 +35,11 @@ import mujoco
 import numpy as np
 import yaml
 
+from armaware_ros.kinematics.config_paths import config_dir
 from armaware_ros.sim.grasp_world import GraspWorld, WorldOptions
-from armaware_ros.sim.hand_model import REPO_ROOT, HandModel
+from armaware_ros.sim.hand_model import HandModel
 
-DEFAULT_CHECK_CONFIG = REPO_ROOT / "config" / "grasp_check.yaml"
+DEFAULT_CHECK_CONFIG = config_dir() / "grasp_check.yaml"
 PULL_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 
 

@@ -22,8 +22,8 @@ import numpy as np
 import yaml
 
 from armaware_ros.assets import resolve, resolve_package_uri
+from armaware_ros.kinematics.config_paths import config_dir
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_HAND = "allegro_right"
 
 
@@ -111,7 +111,7 @@ class HandConfig:
 
 
 def hand_config_path(name: str = DEFAULT_HAND) -> Path:
-    return REPO_ROOT / "config" / "hands" / f"{name}.yaml"
+    return config_dir() / "hands" / f"{name}.yaml"
 
 
 def load_hand_config(name_or_path: str | Path = DEFAULT_HAND) -> HandConfig:
