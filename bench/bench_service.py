@@ -25,7 +25,7 @@ import rclpy  # noqa: E402
 
 from armaware_ros.nodes.client import GraspClient  # noqa: E402
 from armaware_ros.sim.object_camera import ObjectCamera  # noqa: E402
-from armaware_ros.sim.sim_setup import build_fake_robot  # noqa: E402
+from armaware_ros.simulated_cell import build_fake_robot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -5,7 +5,7 @@ import pytest
 
 from armaware_ros.scene.scene_file import load_scene
 from armaware_ros.sim.object_camera import ObjectCamera
-from armaware_ros.sim.sim_setup import build_fake_robot, object_entry, support_top
+from armaware_ros.simulated_cell import build_fake_robot, object_entry, support_top
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.nodes.client import GraspClient
 from armaware_ros.ros.pointcloud2 import create_cloud_xyz
 from armaware_ros.sim.object_camera import ObjectCamera
-from armaware_ros.sim.sim_setup import build_fake_robot
+from armaware_ros.simulated_cell import build_fake_robot
 from test.ros_processes import node_process
 
 UR5 = load_arm("ur5", with_spheres=False)

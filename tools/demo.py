@@ -48,7 +48,7 @@ def stop(proc: subprocess.Popen, name: str) -> None:
 
 def render(hw: dict, grasp, path: Path) -> Path:
     from armaware_ros.sim.render_robot import render_robot
-    from armaware_ros.sim.sim_setup import build_fake_robot
+    from armaware_ros.simulated_cell import build_fake_robot
 
     fake, _ = build_fake_robot(hw["arm"], hw["scene"], hw["object"], xy=hw["object_xy"], yaw=hw["object_yaw"])
     q_hand = fake.check.squeeze_target(np.array(grasp.hand.position))

@@ -24,7 +24,7 @@ from armaware_ros.ros.conversions import MessageValueError, joint_positions
 from armaware_ros.ros.node_runner import spin_node
 from armaware_ros.ros.pointcloud2 import create_cloud_xyz
 from armaware_ros.sim.object_camera import ObjectCamera
-from armaware_ros.sim.sim_setup import build_fake_robot
+from armaware_ros.simulated_cell import build_fake_robot
 
 
 def _rate(description: str) -> ParameterDescriptor:

@@ -1,4 +1,7 @@
-"""Build a FakeRobot from names: arm config, scene file, object (manifest id or primitive)."""
+"""The simulated cell from names: arm config, scene file, object (manifest id or primitive).
+
+Above both sim/ (MuJoCo worlds) and data/ (the object set), which it joins for the fake hardware.
+"""
 
 from __future__ import annotations
 
