@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
 
-from armaware_ros.kinematics.config_paths import find_config
+from armaware_ros.kinematics.config_paths import load_config_mapping
 from armaware_ros.kinematics.hand import HandModel
 from armaware_ros.kinematics.ik_solutions import IkSolutions
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
@@ -122,11 +121,5 @@ def _make_ik_solver(arm: ArmModel, ik: dict):
 
 def load_arm(name_or_path: str | Path, with_spheres: bool = True) -> ArmModel:
     """An arm by name (config/arms/<name>.yaml) or by the path of its YAML file."""
-    path = find_config("arms", name_or_path)
-    try:
-        config = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"arm config {path} is not valid YAML: {exc}") from exc
-    if not isinstance(config, dict):
-        raise ValueError(f"arm config {path}: expected a mapping at the top level")
+    path, config = load_config_mapping("arms", name_or_path, "arm config")
     return ArmModel(config, path, with_spheres=with_spheres)

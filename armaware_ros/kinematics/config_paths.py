@@ -6,6 +6,8 @@ import os
 import sys
 from pathlib import Path
 
+import yaml
+
 
 def config_dir() -> Path:
     """$ARMAWARE_CONFIG_DIR, else <repo>/config, else <prefix>/share/armaware_ros/config."""
@@ -32,3 +34,15 @@ def find_config(kind: str, name_or_path: str | Path) -> Path:
         known = sorted(p.stem for p in folder.glob("*.yaml") if not p.stem.endswith("_spheres"))
         raise ValueError(f"unknown {kind[:-1] if kind.endswith('s') else kind} '{text}'; known: {known}")
     return path
+
+
+def load_config_mapping(kind: str, name_or_path: str | Path, what: str) -> tuple[Path, dict]:
+    """Find a config (see find_config) and read it as a YAML mapping; `what` names it in errors."""
+    path = find_config(kind, name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{what} {path} is not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ValueError(f"{what} {path}: expected a mapping at the top level")
+    return path, data

@@ -20,10 +20,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from armaware_ros.assets import resolve
-from armaware_ros.kinematics.config_paths import find_config
+from armaware_ros.kinematics.config_paths import load_config_mapping
 from armaware_ros.kinematics.urdf import rpy_xyz_to_matrix
 from armaware_ros.scene.mesh_sdf import MeshSdf
 from armaware_ros.scene.scene import KINDS, Obstacle, Scene
@@ -109,13 +108,7 @@ def parse_obstacle(entry, index: int, source: Path) -> Obstacle:
 
 def load_scene(name_or_path: str | Path) -> Scene:
     """A scene by name (config/scenes/<name>.yaml) or by path."""
-    path = find_config("scenes", name_or_path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"scene file {path} is not valid YAML: {exc}") from exc
-    if not isinstance(data, dict):
-        raise ValueError(f"scene file {path}: expected a mapping at the top level")
+    path, data = load_config_mapping("scenes", name_or_path, "scene file")
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, list):
         raise ValueError(f"scene file {path}: 'obstacles' must be a list")
