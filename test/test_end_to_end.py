@@ -144,8 +144,13 @@ def test_server_survives_a_fake_hardware_restart(cell):
                                120.0), (cell.logs / "hw2.log").read_text()
         cell.spin_until(lambda: False, 1.0)
         latest = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9)
-        explicit = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9,
-                                        reference=JointState(name=list(UR5.joint_names), position=moved.tolist()))
-        assert [g.arm.position for g in latest.grasps] == [g.arm.position for g in explicit.grasps], \
-            "the server did not pick up the restarted hardware's joint states"
+        assert latest.success or latest.grasps, latest.message
+        now = cell.arm_positions()
+        # joint_distance is reported against the reference the server used: the restarted
+        # hardware's joints, not the ones it had before the restart.
+        for g in latest.grasps:
+            q = np.array(g.arm.position)
+            to_new = abs(g.joint_distance - 0.5 * float(np.sum((q - now) ** 2)))
+            to_old = abs(g.joint_distance - 0.5 * float(np.sum((q - np.array(START)) ** 2)))
+            assert to_new < 0.05 and to_new < to_old, "the server did not pick up the restarted hardware's joints"
         assert cell.server.poll() is None
