@@ -5,12 +5,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
-
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import mujoco  # noqa: E402
 
+from armaware_ros.sim.render import write_png  # noqa: E402
 from armaware_ros.sim.robot_world import RobotWorld  # noqa: E402
 
 
@@ -18,26 +17,15 @@ def render_robot(world: RobotWorld, q_arm, q_hand, path: str | Path, lookat=None
                  height: int = 360, azimuth: float = 150.0, elevation: float = -30.0, distance: float = 1.3) -> Path:
     """Write a PNG of the robot placed (kinematically) at q_arm / q_hand; obstacles are drawn
     see-through. `lookat` defaults to the midpoint of the base and the wrist."""
-    from PIL import Image
-
     world.set_configuration(q_arm, q_hand)
     mujoco.mj_forward(world.model, world.data)
     if lookat is None:
         lookat = 0.5 * world.wrist_pose()[:3, 3]
-    renderer = mujoco.Renderer(world.model, height=height, width=width)
-    try:
-        cam = mujoco.MjvCamera()
-        cam.lookat[:] = lookat
-        cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
-        options = mujoco.MjvOption()
-        options.geomgroup[3] = 1  # the hand's collision geoms (it has no visual meshes in this world)
-        light = world.model.vis.headlight
-        light.ambient[:], light.diffuse[:] = 0.45, 0.6
-        renderer.update_scene(world.data, camera=cam, scene_option=options)
-        pixels = renderer.render()
-    finally:
-        renderer.close()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(np.asarray(pixels)).save(path)
-    return path
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = lookat
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+    options = mujoco.MjvOption()
+    options.geomgroup[3] = 1  # the hand's collision geoms (it has no visual meshes in this world)
+    light = world.model.vis.headlight
+    light.ambient[:], light.diffuse[:] = 0.45, 0.6
+    return write_png(world.model, world.data, cam, options, path, width, height)
