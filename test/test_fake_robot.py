@@ -65,4 +65,4 @@ def test_object_specs_and_support():
     with pytest.raises(ValueError, match="not above the support surface"):
         support_top(scene, np.array([3.0, 0.0]))
     with pytest.raises(ValueError, match="unknown object 'no_such_object'"):
-        object_entry("no_such_object", manifest=type("M", (), {"objects": []})())
+        object_entry("no_such_object")  # looked up in the real dataset manifest
