@@ -100,7 +100,7 @@ def bench_arm(name: str, poses: int, repeats: int, dtype: torch.dtype, compile_s
         "branches_with_clearance": round(float(result.evaluated.float().mean()), 3),
         "ik_solutions": arm.num_solutions,
         "robot_spheres": len(constraint.spheres),
-        "sphere_groups": constraint.grouped.num_groups,
+
         "reachable_share": round(float(result.solutions.exact.any(dim=1).float().mean()), 3),
         "fk_all_links_ms": {"armaware_tree": round(time_own_fk(arm, q_all, repeats), 2),
                             "pytorch_kinematics": round(time_pk_fk(arm, q_all, repeats), 2),

@@ -12,8 +12,8 @@ objects:
   height_range: [0.04, 0.10]  # m, resting height of random_urdf objects
   max_size: 0.18            # m, largest side
 per_object:
-  target_successes: 30      # stop sampling an object once it has this many successes
+  target_successes: 60      # stop sampling an object once it has this many successes
   batch: 24                 # candidates sampled, then checked, per round
-  max_candidates: 72        # give up on an object after this many checked candidates
+  max_candidates: 160       # give up on an object after this many checked candidates
   max_tries_per_batch: 600  # surface points tried per round
 pack_every: 25              # rewrite train.npz / test.npz after this many finished objects

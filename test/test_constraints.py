@@ -158,9 +158,18 @@ def test_pose_vector_gradient_matches_autograd_through_the_pose_vector(constrain
     assert torch.allclose(grad_v, auto, atol=1e-8, rtol=1e-6)
 
 
+@pytest.fixture(scope="module")
+def fused(constraint, scene):
+    """The same constraint with the compiled clearance kernel (compiles on first use)."""
+    return ArmConstraint(constraint.arm, scene, constraint.weights, clearance="fused")
+
+
 @pytest.mark.parametrize("cap", [None, float("inf")])
-def test_grouped_clearance_equals_the_brute_force_minimum(constraint, cap):
+@pytest.mark.parametrize("kernel", ["grouped", "fused"])
+def test_clearance_kernels_equal_the_brute_force_minimum(constraint, fused, kernel, cap):
     arm = constraint.arm
+    if kernel == "fused":
+        constraint = fused
     x = arm.wrist_pose(arm.home + 0.6 * torch.randn(100, arm.dof, dtype=torch.float64))
     sol = arm.ik(x)
     fk = arm.fk(sol.q)
@@ -177,6 +186,33 @@ def test_grouped_clearance_equals_the_brute_force_minimum(constraint, cap):
         below = d_ref < constraint.weights.cap
         assert below.float().mean() > 0.2
         assert torch.equal(s[below], s_ref[below])
+
+
+def test_fused_and_grouped_kernels_give_the_same_value_and_gradient(constraint, fused):
+    arm = constraint.arm
+    x = near_obstacle_poses(constraint, 32)
+    q_hand = arm.hand.open_pose + 0.3 * torch.rand(32, arm.hand.dof, dtype=torch.float64)
+    a = constraint.evaluate(x, arm.home + 0.1, lambda_c=2.0, q_hand=q_hand)
+    b = fused.evaluate(x, arm.home + 0.1, lambda_c=2.0, q_hand=q_hand)
+    assert torch.equal(a.best, b.best)
+    assert torch.allclose(a.g, b.g, rtol=0, atol=1e-12)
+    assert torch.allclose(a.grad_twist, b.grad_twist, rtol=0, atol=1e-9)
+    assert (a.f_colli.gather(1, a.best[:, None]) > 1e-3).any()
+
+
+def test_fused_kernel_refuses_mesh_scenes():
+    import trimesh
+
+    from armaware_ros.scene.mesh_sdf import MeshSdf
+    from armaware_ros.scene.scene import Obstacle, Scene
+
+    mesh = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
+    scene = Scene([Obstacle("crate", "mesh", torch.eye(4, dtype=torch.float64).numpy(),
+                            mesh=MeshSdf(mesh.vertices, mesh.faces))], name="crates")
+    with pytest.raises(ValueError, match="crates.*mesh obstacles"):
+        ArmConstraint(load_arm("ur5"), scene, clearance="fused")
+    with pytest.raises(ValueError, match="clearance must be one of"):
+        ArmConstraint(load_arm("ur5"), scene, clearance="octree")
 
 
 def test_hand_joints_move_the_hand_spheres(constraint):

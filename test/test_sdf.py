@@ -156,3 +156,28 @@ def test_missing_and_unknown_scenes_raise():
         load_scene("/no/such/scene.yaml")
     with pytest.raises(ValueError, match="unknown scene 'atlantis'"):
         load_scene("atlantis")
+
+
+@pytest.mark.parametrize("name", ["bench_six_obstacles", "s3_shelf_top", "b_boundary"])
+def test_packed_primitive_distance_equals_the_scene_query(name):
+    from armaware_ros.scene.packed_primitives import min_distance, pack
+
+    scene = load_scene(name)
+    points = torch.rand(20_000, 3, dtype=torch.float64) * torch.tensor([1.6, 1.6, 1.4]) - torch.tensor([0.8, 0.8, 0.4])
+    packed = pack(scene.obstacles, torch.float64)
+    d = min_distance(points[:, 0], points[:, 1], points[:, 2], *packed.tensors())
+    # primitives.py keeps a 1e-12 offset in its box and cylinder norms for autograd at the origin
+    assert torch.allclose(d, scene.distance(points), rtol=0, atol=2e-12)
+    # the shape of the coordinates is kept: (N,) -> (N,), (a, b) -> (a, b)
+    grid = points[:1000].reshape(10, 100, 3)
+    assert min_distance(grid[..., 0], grid[..., 1], grid[..., 2], *packed.tensors()).shape == (10, 100)
+
+
+def test_packing_refuses_mesh_obstacles():
+    from armaware_ros.scene.mesh_sdf import MeshSdf
+    from armaware_ros.scene.packed_primitives import pack
+
+    mesh = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
+    obstacle = Obstacle("crate", "mesh", np.eye(4), mesh=MeshSdf(mesh.vertices, mesh.faces))
+    with pytest.raises(ValueError, match="crate.*primitives only"):
+        pack([obstacle])

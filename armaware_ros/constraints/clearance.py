@@ -93,14 +93,6 @@ class GroupedClearance:
         self.rigid_body = arm.tree.ancestors[body_frame].all(dim=1)
         self.body_is_hand = torch.tensor([spheres.num_hand > 0 and b == len(bodies) - 1 for b in range(len(bodies))])
 
-    def local_table(self, hand_local: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
-        """(B', S, 3) sphere centres in their frames; B' = 1 when the hand pose is shared."""
-        hand_local = hand_local.to(dtype)
-        if hand_local.dim() == 2:
-            hand_local = hand_local.unsqueeze(0)
-        arm = self.spheres.arm_centre.to(dtype).expand(hand_local.shape[0], -1, -1)
-        return torch.cat([arm, hand_local], dim=1)
-
     def query(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor, cap: float = float("inf"),
               exact_branch: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """fk with batch (B, K) -> min(d, cap) (B, K) and the sphere attaining d (B, K).
@@ -112,7 +104,7 @@ class GroupedClearance:
         dtype = fk.R.dtype
         R = fk.R.reshape(N, *fk.R.shape[2:])
         p = fk.p.reshape(N, *fk.p.shape[2:])
-        table = self.local_table(hand_local, dtype)
+        table = self.spheres.local_table(hand_local, dtype)
         ctx = _Context(self, scene, R, p, table, K, dtype)
 
         d = torch.full((N,), cap, dtype=dtype)
@@ -138,15 +130,6 @@ class GroupedClearance:
             found = s_m >= 0
             d, sphere = torch.where(found, d_m, d), torch.where(found, s_m, sphere)
         return d.reshape(B, K), sphere.reshape(B, K)
-
-    def sphere_centre(self, fk: FkResult, hand_local: torch.Tensor, sphere: torch.Tensor) -> torch.Tensor:
-        """World centre (B, 3) of sphere[b] for a batch fk (B, ...) of single configurations."""
-        table = self.local_table(hand_local, fk.R.dtype)
-        b = torch.arange(sphere.shape[0])
-        rows = b if table.shape[0] > 1 else torch.zeros_like(sphere)
-        s = sphere.clamp_min(0)
-        f = self.spheres.frame[s]
-        return (fk.R[b, f] @ table[rows, s].unsqueeze(-1)).squeeze(-1) + fk.p[b, f]
 
 
 class _Context:

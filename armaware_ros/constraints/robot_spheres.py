@@ -49,3 +49,20 @@ class RobotSpheres:
         local = hand_local.to(Rw).reshape(*hand_local.shape[:-2], *([1] * max(extra_dims, 0)), *hand_local.shape[-2:])
         hand = torch.einsum("...ij,...sj->...si", Rw, local) + pw.unsqueeze(-2)
         return torch.cat([arm, hand], dim=-2)
+
+    def local_table(self, hand_local: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+        """(B', S, 3) centres of all spheres in their own frames; B' = 1 when the hand pose is shared."""
+        hand_local = hand_local.to(dtype)
+        if hand_local.dim() == 2:
+            hand_local = hand_local.unsqueeze(0)
+        arm = self.arm_centre.to(dtype).expand(hand_local.shape[0], -1, -1)
+        return torch.cat([arm, hand_local], dim=1)
+
+    def sphere_centre(self, fk: FkResult, hand_local: torch.Tensor, sphere: torch.Tensor) -> torch.Tensor:
+        """World centre (B, 3) of sphere[b] for a batch fk (B, ...) of single configurations."""
+        table = self.local_table(hand_local, fk.R.dtype)
+        b = torch.arange(sphere.shape[0])
+        rows = b if table.shape[0] > 1 else torch.zeros_like(sphere)
+        s = sphere.clamp_min(0)
+        f = self.frame[s]
+        return (fk.R[b, f] @ table[rows, s].unsqueeze(-1)).squeeze(-1) + fk.p[b, f]

@@ -21,6 +21,7 @@ import torch
 
 from armaware_ros.constraints import costs
 from armaware_ros.constraints.clearance import GroupedClearance
+from armaware_ros.constraints.fused_clearance import FusedClearance
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
@@ -83,13 +84,26 @@ class ConstraintResult:
         return self.solutions.within_limits.gather(1, self.best[:, None]).squeeze(1)
 
 
+CLEARANCE_KERNELS = ("grouped", "fused")
+
+
 class ArmConstraint:
-    def __init__(self, arm: ArmModel, scene: Scene, weights: ConstraintWeights | None = None):
+    """clearance: "grouped" (pruned evaluation over any SDF, mesh obstacles included) or
+    "fused" (one torch.compile'd kernel; primitive obstacles only; compiles on first use,
+    see armaware_ros.constraints.fused_clearance). Both give the same d and sphere."""
+
+    def __init__(self, arm: ArmModel, scene: Scene, weights: ConstraintWeights | None = None,
+                 clearance: str = "grouped"):
+        if clearance not in CLEARANCE_KERNELS:
+            raise ValueError(f"clearance must be one of {list(CLEARANCE_KERNELS)}, got '{clearance}'")
+        if clearance == "fused" and any(o.kind == "mesh" for o in scene.obstacles):
+            raise ValueError(f"scene '{scene.name}' has mesh obstacles: the fused clearance kernel takes "
+                             "primitives only; use clearance='grouped'")
         self.arm, self.scene = arm, scene
         self.weights = weights or ConstraintWeights()
         self.stage_seconds: dict[str, float] | None = None  # set to {} to accumulate time per stage
         self.spheres = RobotSpheres(arm)
-        self.grouped = GroupedClearance(self.spheres)
+        self.kernel = GroupedClearance(self.spheres) if clearance == "grouped" else FusedClearance(self.spheres)
 
     @contextmanager
     def _stage(self, name: str):
@@ -103,7 +117,7 @@ class ArmConstraint:
     # ------------------------------------------------------------------ costs
     def clearance(self, fk, hand_local: torch.Tensor, exact_branch: torch.Tensor | None = None):
         """Smallest sphere clearance min(d, cap) (B, K) and the sphere attaining it (-1 if above the cap)."""
-        return self.grouped.query(self.scene, fk, hand_local, self.weights.cap, exact_branch)
+        return self.kernel.query(self.scene, fk, hand_local, self.weights.cap, exact_branch)
 
     def clearance_brute_force(self, fk, hand_local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The same minimum over every sphere, differentiable (for tests and autograd)."""
@@ -112,24 +126,18 @@ class ArmConstraint:
         d, arg = (sdf - self.spheres.radius.to(sdf)).min(dim=-1)
         return d.clamp_max(self.weights.cap), arg
 
-    def _clearance_rows(self, fk, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
-        """Clearance of the configurations `rows` (indices into the flattened (B, K) batch)."""
-        R = fk.R.reshape(-1, *fk.R.shape[2:])[rows].unsqueeze(1)
-        p = fk.p.reshape(-1, *fk.p.shape[2:])[rows].unsqueeze(1)
+    def _clearance_rows(self, fk_rows, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
+        """Clearance of configurations `rows` (indices into the flattened (B, K) batch), fk_rows their FK."""
+        one = type(fk_rows)(fk_rows.R.unsqueeze(1), fk_rows.p.unsqueeze(1))
         hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
-        d, s = self.grouped.query(self.scene, type(fk)(R, p), hand, self.weights.cap)
+        d, s = self.kernel.query(self.scene, one, hand, self.weights.cap)
         return d[:, 0], s[:, 0]
 
     def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
-              lambda_c: torch.Tensor, brute_force: bool = False, exact_branch: torch.Tensor | None = None,
-              prune_penalty: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        """f and its parts for x (B, 4, 4) and q (B, K, dof); with brute_force, differentiable in x and q.
-
-        prune_penalty (B, K) (0 or inf: the q* eligibility): evaluate the clearance only of the
-        branches that can be q*. f_colli >= f_colli(cap) >= 0, so a branch whose reach and
-        joint terms alone already exceed the f of another branch cannot be the argmin; its
-        f is then reported as that lower bound and its clearance as +inf (`evaluated` False).
-        """
+              lambda_c: torch.Tensor, brute_force: bool = False,
+              exact_branch: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """f and its parts for x (B, 4, 4) and every branch of q (B, K, dof); with brute_force,
+        differentiable in x and q."""
         w = self.weights
         with self._stage("fk_jacobian"):
             fk = self.arm.fk(q)
@@ -138,38 +146,76 @@ class ArmConstraint:
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
         f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
         lc = lambda_c.unsqueeze(1)
-        B, K = q.shape[:2]
-        evaluated = torch.ones(B, K, dtype=torch.bool)
         with self._stage("sdf"):
             if brute_force:
                 d, arg = self.clearance_brute_force(fk, hand_local)
-            elif prune_penalty is None:
-                d, arg = self.clearance(fk, hand_local, exact_branch)
             else:
-                base = lc * w.alpha * f_reach + w.lambda_s * f_joint
-                floor = lc * (1.0 - w.alpha) * costs.collision_cost(torch.tensor(w.cap, dtype=q.dtype), w.kappa)
-                select = base + prune_penalty
-                first = select.argmin(dim=1)
-                rows = torch.arange(B) * K + first
-                d0, s0 = self._clearance_rows(fk, hand_local, rows, K)
-                f0 = base.gather(1, first[:, None]).squeeze(1) + lc[:, 0] * (1.0 - w.alpha) * costs.collision_cost(
-                    d0, w.kappa)
-                candidate = select + floor < f0[:, None]
-                candidate.view(-1)[rows] = False
-                more = candidate.view(-1).nonzero().flatten()
-                d = torch.full((B * K,), torch.inf, dtype=q.dtype)
-                arg = torch.full((B * K,), -1, dtype=torch.long)
-                d[rows], arg[rows] = d0, s0
-                if more.numel():
-                    d[more], arg[more] = self._clearance_rows(fk, hand_local, more, K)
-                evaluated = torch.zeros(B * K, dtype=torch.bool)
-                evaluated[rows] = True
-                evaluated[more] = True
-                d, arg, evaluated = d.view(B, K), arg.view(B, K), evaluated.view(B, K)
+                d, arg = self.clearance(fk, hand_local, exact_branch)
+        f_colli = costs.collision_cost(d, w.kappa)
+        f_c = w.alpha * f_reach + (1.0 - w.alpha) * f_colli
+        return dict(f=lc * f_c + w.lambda_s * f_joint, f_c=f_c, f_reach=f_reach, f_colli=f_colli, f_joint=f_joint,
+                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, evaluated=torch.ones_like(d, dtype=torch.bool))
+
+    def pruned_costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
+                     lambda_c: torch.Tensor, exact_branch: torch.Tensor | None,
+                     prune_penalty: torch.Tensor) -> dict[str, torch.Tensor]:
+        """`costs` with the clearance (and the FK of all links) only for branches that can be q*.
+
+        prune_penalty (B, K) is the q* eligibility (0 or inf). f_colli >= f_colli(cap) >= 0, so
+        a branch whose reach and joint terms alone already exceed the f of another branch
+        cannot be the argmin; its f is then reported as that lower bound and its clearance as
+        +inf (`evaluated` False). Branches the IK flags exact reproduce x to the solver's
+        precision, so their reach error is taken as zero and only the others need FK for it.
+        Also returns "fk_rows": the flattened (B * K) indices of the evaluated branches and
+        their FK, which the gradient reuses.
+        """
+        w = self.weights
+        B, K, n = q.shape
+        flat_q = q.reshape(B * K, n)
+        wf = self.arm.wrist_frame
+        e = torch.zeros(B * K, 6, dtype=q.dtype)
+        one_minus_cos = torch.zeros(B * K, dtype=q.dtype)
+        approx = torch.arange(B * K) if exact_branch is None else (~exact_branch).reshape(-1).nonzero().flatten()
+        if approx.numel():
+            with self._stage("fk_jacobian"):
+                fk_a = self.arm.fk(flat_q[approx])
+            e[approx], one_minus_cos[approx] = costs.reach_error(fk_a.R[:, wf], fk_a.p[:, wf], x[approx // K])
+        e, one_minus_cos = e.view(B, K, 6), one_minus_cos.view(B, K)
+        f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
+        f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
+        lc = lambda_c.unsqueeze(1)
+        base = lc * w.alpha * f_reach + w.lambda_s * f_joint
+        floor = lc * (1.0 - w.alpha) * costs.collision_cost(torch.tensor(w.cap, dtype=q.dtype), w.kappa)
+        select = base + prune_penalty
+        first = select.argmin(dim=1)
+        rows = torch.arange(B) * K + first
+        with self._stage("fk_jacobian"):
+            fk_first = self.arm.fk(flat_q[rows])
+        with self._stage("sdf"):
+            d0, s0 = self._clearance_rows(fk_first, hand_local, rows, K)
+        f0 = base.gather(1, first[:, None]).squeeze(1) + lc[:, 0] * (1.0 - w.alpha) * costs.collision_cost(
+            d0, w.kappa)
+        candidate = select + floor < f0[:, None]
+        candidate.view(-1)[rows] = False
+        more = candidate.view(-1).nonzero().flatten()
+        d = torch.full((B * K,), torch.inf, dtype=q.dtype)
+        arg = torch.full((B * K,), -1, dtype=torch.long)
+        d[rows], arg[rows] = d0, s0
+        fk_rows = (rows, fk_first)
+        if more.numel():
+            with self._stage("fk_jacobian"):
+                fk_more = self.arm.fk(flat_q[more])
+            with self._stage("sdf"):
+                d[more], arg[more] = self._clearance_rows(fk_more, hand_local, more, K)
+            fk_rows = (torch.cat([rows, more]), type(fk_first)(torch.cat([fk_first.R, fk_more.R]),
+                                                               torch.cat([fk_first.p, fk_more.p])))
+        evaluated = torch.zeros(B * K, dtype=torch.bool)
+        evaluated[fk_rows[0]] = True
+        d, arg, evaluated = d.view(B, K), arg.view(B, K), evaluated.view(B, K)
         f_colli = costs.collision_cost(torch.where(evaluated, d, torch.full_like(d, w.cap)), w.kappa)
         f_c = w.alpha * f_reach + (1.0 - w.alpha) * f_colli
         return dict(f=lc * f_c + w.lambda_s * f_joint, f_c=f_c, f_reach=f_reach, f_colli=f_colli, f_joint=f_joint,
-                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, fk=fk, evaluated=evaluated)
+                    e=e, one_minus_cos=one_minus_cos, d=d, sphere=arg, evaluated=evaluated, fk_rows=fk_rows)
 
     # ------------------------------------------------------------------ value and gradient
     def evaluate(self, x: torch.Tensor, q_cur: torch.Tensor, lambda_c: float | torch.Tensor = 1.0,
@@ -194,8 +240,10 @@ class ArmConstraint:
         # q*: prefer configurations inside the joint limits.
         penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
                               torch.inf, 0.0).to(dtype)
-        c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, exact_branch=solutions.exact,
-                       prune_penalty=None if all_branches else penalty)
+        if all_branches:
+            c = self.costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, exact_branch=solutions.exact)
+        else:
+            c = self.pruned_costs(x, solutions.q.to(dtype), q_cur, hand_local, lambda_c, solutions.exact, penalty)
         best = (c["f"] + penalty + torch.where(c["evaluated"], 0.0, torch.inf)).argmin(dim=1)
         pick = best[:, None]
         q_star = solutions.q.to(dtype).gather(1, pick[..., None].expand(-1, 1, self.arm.dof)).squeeze(1)
@@ -210,18 +258,25 @@ class ArmConstraint:
         )
         if with_gradient:
             d_star = c["d"].gather(1, pick).squeeze(1)
+            fk_star = None
+            if "fk_rows" in c:  # the FK of q* was computed for its clearance
+                rows, fk_rows = c["fk_rows"]
+                order = torch.argsort(rows)
+                at = order[torch.searchsorted(rows[order], torch.arange(B) * solutions.q.shape[1] + best)]
+                fk_star = type(fk_rows)(fk_rows.R[at], fk_rows.p[at])
             result.grad_twist = self.gradient(x, q_star, q_cur, e_star, d_star, result.closest_sphere, hand_local,
-                                              lambda_c)
+                                              lambda_c, fk_star)
         return result
 
-    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c) -> torch.Tensor:
-        """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6)."""
+    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c, fk=None) -> torch.Tensor:
+        """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6); fk: FK of q_star if known."""
         w = self.weights
         tree = self.arm.tree
         with self._stage("fk_jacobian"):
-            fk = tree.forward(q_star)
+            if fk is None:
+                fk = tree.forward(q_star)
             J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
-            centre = self.grouped.sphere_centre(fk, hand_local, sphere)
+            centre = self.spheres.sphere_centre(fk, hand_local, sphere)
             frame = self.spheres.frame[sphere]
             J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
         W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)

@@ -75,11 +75,12 @@ class Scene:
             group = _Group(members, torch.tensor(poses[:, :3, :3]), torch.tensor(poses[:, :3, 3]))
             obs = [self.obstacles[i] for i in members]
             if kind == "box":
-                group.params = [torch.tensor([o.size for o in obs]) / 2.0]
+                group.params = [torch.tensor([o.size for o in obs], dtype=torch.float64) / 2.0]
             elif kind == "sphere":
-                group.params = [torch.tensor([o.radius for o in obs])]
+                group.params = [torch.tensor([o.radius for o in obs], dtype=torch.float64)]
             elif kind in ("cylinder", "capsule"):
-                group.params = [torch.tensor([o.radius for o in obs]), torch.tensor([o.length / 2.0 for o in obs])]
+                group.params = [torch.tensor([o.radius for o in obs], dtype=torch.float64),
+                                torch.tensor([o.length / 2.0 for o in obs], dtype=torch.float64)]
             self._groups[kind] = group
         self._meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh"]
         self._stacked: dict = {}

@@ -1,0 +1,107 @@
+"""Smallest sphere clearance d = min_s (SDF(c_s) - r_s) as one fused, compiled kernel.
+
+For every configuration and every robot sphere: the sphere centre from the FK of its
+frame, the distance to every primitive obstacle, the minimum. Written with elementwise
+operations only, so torch.compile (inductor, C++ on the CPU) turns the whole chain into a
+single loop without intermediate tensors: brute force over all spheres, but about 20
+times cheaper per sphere than `Scene.distance` in eager mode, and no pruning
+bookkeeping (armaware_ros.constraints.clearance prunes; it is the path for mesh
+obstacles and for when no compiler is available).
+
+Compilation takes some 15 s the first time on this CPU (4 s when torch's cache in
+/tmp/torchinductor_<user> already holds it) and again for a new combination of obstacle
+kinds or a batch of one configuration. `warm_up` does it ahead of time.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import torch
+
+from armaware_ros.constraints.robot_spheres import RobotSpheres
+from armaware_ros.kinematics.tree import FkResult
+from armaware_ros.scene.packed_primitives import PackedPrimitives, min_distance, pack
+from armaware_ros.scene.scene import Scene
+
+log = logging.getLogger(__name__)
+
+EAGER_CHUNK = 2048  # rows per eager call: the eager path materializes (rows, spheres, obstacles)
+
+
+def sphere_clearance(R, p, frame, local, radius, box, sphere, cylinder, capsule, plane):
+    """R (P, F, 3, 3), p (P, F, 3) frames of P configurations; frame (S,) the frame of each
+    sphere; local (P or 1, S, 3) centres in their frames; radius (S,) -> d (P,), sphere (P,)."""
+    Rf, pf = R[:, frame], p[:, frame]
+    lx, ly, lz = local[..., 0], local[..., 1], local[..., 2]
+    x = Rf[..., 0, 0] * lx + Rf[..., 0, 1] * ly + Rf[..., 0, 2] * lz + pf[..., 0]
+    y = Rf[..., 1, 0] * lx + Rf[..., 1, 1] * ly + Rf[..., 1, 2] * lz + pf[..., 1]
+    z = Rf[..., 2, 0] * lx + Rf[..., 2, 1] * ly + Rf[..., 2, 2] * lz + pf[..., 2]
+    d = min_distance(x, y, z, box, sphere, cylinder, capsule, plane) - radius
+    return d.min(dim=1)
+
+
+_compiled = None
+
+
+def _compiled_kernel():
+    global _compiled
+    if _compiled is None:
+        _compiled = torch.compile(sphere_clearance, dynamic=True)
+    return _compiled
+
+
+class FusedClearance:
+    """Drop-in for GroupedClearance.query on scenes of primitive obstacles."""
+
+    def __init__(self, spheres: RobotSpheres, compile: bool = True):
+        self.spheres = spheres
+        self.compile = compile
+        self._packed: tuple[Scene, torch.dtype, PackedPrimitives] | None = None
+
+    def _obstacles(self, scene: Scene, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
+        if self._packed is None or self._packed[0] is not scene or self._packed[1] != dtype:
+            self._packed = (scene, dtype, pack(scene.obstacles, dtype))
+        return self._packed[2].tensors()
+
+    def _kernel(self, *args):
+        if self.compile:
+            try:
+                return _compiled_kernel()(*args)
+            except Exception as error:  # no C++ compiler, unsupported op: the eager kernel is exact too
+                log.warning("compiling the clearance kernel failed (%s); using it uncompiled", error)
+                self.compile = False
+        P = args[0].shape[0]
+        if P <= EAGER_CHUNK:
+            return sphere_clearance(*args)
+        parts = []
+        for start in range(0, P, EAGER_CHUNK):
+            rows = slice(start, start + EAGER_CHUNK)
+            local = args[3] if args[3].shape[0] == 1 else args[3][rows]
+            parts.append(sphere_clearance(args[0][rows], args[1][rows], args[2], local, *args[4:]))
+        return torch.cat([d for d, _ in parts]), torch.cat([s for _, s in parts])
+
+    def query(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor, cap: float = float("inf"),
+              exact_branch: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """fk with batch (B, K) -> min(d, cap) (B, K) and the sphere attaining d (-1 where d >= cap)."""
+        B, K = fk.R.shape[:2]
+        dtype = fk.R.dtype
+        R = fk.R.reshape(B * K, *fk.R.shape[2:])
+        p = fk.p.reshape(B * K, *fk.p.shape[2:])
+        table = self.spheres.local_table(hand_local, dtype)
+        local = table if table.shape[0] == 1 else table.repeat_interleave(K, dim=0)
+        d, sphere = self._kernel(R, p, self.spheres.frame, local, self.spheres.radius.to(dtype),
+                                 *self._obstacles(scene, dtype))
+        above = d >= cap
+        d = torch.where(above, torch.as_tensor(cap, dtype=dtype), d)
+        sphere = torch.where(above, -1, sphere)
+        return d.reshape(B, K), sphere.reshape(B, K)
+
+    def warm_up(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor) -> float:
+        """Compile for this scene's obstacle kinds (and batch of one); returns the seconds it took."""
+        start = time.perf_counter()
+        self.query(scene, fk, hand_local)
+        one = type(fk)(fk.R[:1, :1], fk.p[:1, :1])
+        self.query(scene, one, hand_local[:1] if hand_local.dim() == 3 else hand_local)
+        return time.perf_counter() - start
