@@ -10,13 +10,12 @@ obstacles and for when no compiler is available).
 
 Compilation takes some 15 s the first time on this CPU (4 s when torch's cache in
 /tmp/torchinductor_<user> already holds it) and again for a new combination of obstacle
-kinds or a batch of one configuration. `warm_up` does it ahead of time.
+kinds or a batch of one configuration; a first call on a typical batch does it ahead of time.
 """
 
 from __future__ import annotations
 
 import logging
-import time
 
 import torch
 
@@ -52,11 +51,13 @@ def _compiled_kernel():
     return _compiled
 
 
-class FusedClearance:
-    """Drop-in for GroupedClearance.query on scenes of primitive obstacles."""
+class ClearanceKernel:
+    """min over spheres of (scene SDF at the centre - radius), per configuration.
 
-    def __init__(self, spheres: RobotSpheres, compile: bool = True):
-        self.spheres = spheres
+    Compiled on first use; falls back to the same function uncompiled (with a warning) when
+    compilation fails, and to centres + Scene.distance when the scene has mesh obstacles."""
+
+    def __init__(self, compile: bool = True):
         self.compile = compile
         self._packed: tuple[Scene, torch.dtype, PackedPrimitives] | None = None
 
@@ -65,22 +66,36 @@ class FusedClearance:
             self._packed = (scene, dtype, pack(scene.obstacles, dtype))
         return self._packed[2].tensors()
 
-    def _kernel(self, *args):
+    def __call__(self, scene: Scene, R: torch.Tensor, p: torch.Tensor, frame: torch.Tensor, local: torch.Tensor,
+                 radius: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """R (P, F, 3, 3), p (P, F, 3), frame (S,), local (P or 1, S, 3), radius (S,) -> d (P,), sphere (P,)."""
+        if any(o.kind == "mesh" for o in scene.obstacles):
+            centres = (R[:, frame] @ local.unsqueeze(-1)).squeeze(-1) + p[:, frame]
+            return (scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:2]) - radius).min(dim=1)
+        args = (R, p, frame, local, radius, *self._obstacles(scene, R.dtype))
         if self.compile:
             try:
                 return _compiled_kernel()(*args)
             except Exception as error:  # no C++ compiler, unsupported op: the eager kernel is exact too
                 log.warning("compiling the clearance kernel failed (%s); using it uncompiled", error)
                 self.compile = False
-        P = args[0].shape[0]
+        P = R.shape[0]
         if P <= EAGER_CHUNK:
             return sphere_clearance(*args)
         parts = []
         for start in range(0, P, EAGER_CHUNK):
             rows = slice(start, start + EAGER_CHUNK)
-            local = args[3] if args[3].shape[0] == 1 else args[3][rows]
-            parts.append(sphere_clearance(args[0][rows], args[1][rows], args[2], local, *args[4:]))
+            part_local = local if local.shape[0] == 1 else local[rows]
+            parts.append(sphere_clearance(R[rows], p[rows], frame, part_local, *args[4:]))
         return torch.cat([d for d, _ in parts]), torch.cat([s for _, s in parts])
+
+
+class FusedClearance:
+    """Drop-in for GroupedClearance.query with a ClearanceKernel over all robot spheres."""
+
+    def __init__(self, spheres: RobotSpheres, compile: bool = True):
+        self.spheres = spheres
+        self.kernel = ClearanceKernel(compile)
 
     def query(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor, cap: float = float("inf"),
               exact_branch: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -91,17 +106,8 @@ class FusedClearance:
         p = fk.p.reshape(B * K, *fk.p.shape[2:])
         table = self.spheres.local_table(hand_local, dtype)
         local = table if table.shape[0] == 1 else table.repeat_interleave(K, dim=0)
-        d, sphere = self._kernel(R, p, self.spheres.frame, local, self.spheres.radius.to(dtype),
-                                 *self._obstacles(scene, dtype))
+        d, sphere = self.kernel(scene, R, p, self.spheres.frame, local, self.spheres.radius.to(dtype))
         above = d >= cap
         d = torch.where(above, torch.as_tensor(cap, dtype=dtype), d)
         sphere = torch.where(above, -1, sphere)
         return d.reshape(B, K), sphere.reshape(B, K)
-
-    def warm_up(self, scene: Scene, fk: FkResult, hand_local: torch.Tensor) -> float:
-        """Compile for this scene's obstacle kinds (and batch of one); returns the seconds it took."""
-        start = time.perf_counter()
-        self.query(scene, fk, hand_local)
-        one = type(fk)(fk.R[:1, :1], fk.p[:1, :1])
-        self.query(scene, one, hand_local[:1] if hand_local.dim() == 3 else hand_local)
-        return time.perf_counter() - start

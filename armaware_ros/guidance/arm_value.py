@@ -35,6 +35,7 @@ import torch
 import torch.nn.functional as F
 from pytorch_kinematics import transforms as pkt
 
+from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.scene import Scene
@@ -93,7 +94,6 @@ def _gather(t: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
     return t.gather(1, view).squeeze(1)
 
 
-BROAD_PHASE_M = 0.1
 
 
 class ArmConstraints:
@@ -112,14 +112,7 @@ class ArmConstraints:
         self._centre = arm.spheres.centre[order]
         self._radius = arm.spheres.radius[order]
         self._groups = [(int(f), (self._frame == f).nonzero().squeeze(-1)) for f in torch.unique(self._frame)]
-        # Broad phase per frame: a bounding point and radius covering all its spheres. The SDF is
-        # 1-Lipschitz, so clearance(sphere) >= sdf(bound point) - bound radius for every sphere.
-        self._bounds = []
-        for f, idx in self._groups:
-            c = self._centre[idx]
-            mid = 0.5 * (c.min(0).values + c.max(0).values)
-            reach = ((c - mid).norm(dim=-1) + self._radius[idx]).max()
-            self._bounds.append((f, idx, mid, float(reach)))
+        self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
 
@@ -135,39 +128,28 @@ class ArmConstraints:
             parts.append(local @ fk.R[..., f, :, :].transpose(-1, -2) + fk.p[..., f, None, :])
         return torch.cat(parts, dim=-2)
 
-    def arm_sphere_clearance(self, fk: FkResult, centres: torch.Tensor) -> torch.Tensor:
-        """(..., S) signed clearance of every moving arm sphere; exact where it is below
-        BROAD_PHASE_M, else a lower bound above BROAD_PHASE_M (where f_colli and its gradient are
-        below 1e-4 for kappa >= 50, and the collision verdict is 'free' either way)."""
-        batch = centres.shape[:-2]
-        mids = torch.stack([(fk.R[..., f, :, :] * mid.to(fk.R)).sum(-1) + fk.p[..., f, :]
-                            for f, _, mid, _ in self._bounds], dim=-2)  # (..., L, 3)
-        bound = self.sphere_distance(mids) - torch.tensor([r for *_, r in self._bounds], dtype=centres.dtype)
-        near = bound < BROAD_PHASE_M  # (..., L)
-        if float(near.double().mean()) > 0.6:  # most links near obstacles: one query for all spheres
-            return self.sphere_distance(centres) - self._radius.to(centres.dtype)
-        out = torch.empty(*batch, centres.shape[-2], dtype=centres.dtype)
-        for j, (_, idx, _, _) in enumerate(self._bounds):
-            block = bound[..., j, None].expand(*batch, idx.numel()).clone()
-            nj = near[..., j]
-            if nj.any():
-                lo, hi = int(idx[0]), int(idx[-1]) + 1  # spheres are grouped by frame: idx is a range
-                block[nj] = self.sphere_distance(centres[..., lo:hi, :][nj]) - self._radius[lo:hi].to(centres.dtype)
-            out[..., idx] = block
-        return out
+    def arm_clearance(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
+        """fk with batch (B, K) -> smallest clearance over the moving arm spheres (B, K) and the
+        sphere attaining it, from the fused kernel in float32 (see sphere_distance)."""
+        B, K, F = fk.R.shape[:3]
+        d, s = self._kernel(self.scene, fk.R.reshape(B * K, F, 3, 3).float(), fk.p.reshape(B * K, F, 3).float(),
+                            self._frame, self._centre[None].float(), self._radius.float())
+        return d.to(fk.R.dtype).view(B, K), s.view(B, K)
+
+    def hand_clearance(self, x: torch.Tensor, hand_joints: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere."""
+        local = self.arm.hand.sphere_centres(hand_joints, dtype=torch.float32)
+        local = local[None] if local.dim() == 2 else local
+        frame = torch.zeros(local.shape[1], dtype=torch.long)
+        d, s = self._kernel(self.scene, x[:, None, :3, :3].float(), x[:, None, :3, 3].float(), frame, local,
+                            self._hand_radius.float())
+        return d.to(x.dtype), s
 
     def sphere_distance(self, points: torch.Tensor) -> torch.Tensor:
         """Scene SDF at sphere centres (..., 3), evaluated in float32 (1e-7 m is far below the
         sphere model's own error) and returned in the input dtype."""
         flat = points.reshape(-1, 3)
         return self.scene.distance(flat.to(torch.float32)).to(points.dtype).reshape(points.shape[:-1])
-
-    def hand_centres(self, x: torch.Tensor, hand_joints: torch.Tensor | None) -> torch.Tensor:
-        """(B, H, 3) hand sphere centres in the base frame for wrist poses x (B, 4, 4)."""
-        local = self.arm.hand.sphere_centres(hand_joints, dtype=x.dtype)
-        if local.dim() == 2:
-            local = local.expand(x.shape[0], -1, -1)
-        return local @ x[:, :3, :3].transpose(-1, -2) + x[:, None, :3, 3]
 
     def evaluate(
         self,
@@ -204,15 +186,10 @@ class ArmConstraints:
         f_reach = 0.5 * ((e_p * e_p).sum(-1) + w2 * (e_r * e_r).sum(-1) + (over**2 + under**2).sum(-1))
 
         # Collision: smallest clearance over the arm's spheres (per branch) and the hand's.
-        centres = self._arm_centres(fk)  # (B, K, S, 3)
-        sdf = self.arm_sphere_clearance(fk, centres)
-        d_arm, s_arm = sdf.min(dim=-1)  # (B, K)
+        d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
         if self.use_hand_spheres:
-            hc = self.hand_centres(x, hand_joints)
-            hs = self.sphere_distance(hc) - self._hand_radius.to(dtype)
-            d_hand, s_hand = hs.min(dim=-1)
+            d_hand, s_hand = self.hand_clearance(x, hand_joints)
         else:
-            hc = None
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
         d = torch.minimum(d_arm, d_hand[:, None])
@@ -266,18 +243,22 @@ class ArmConstraints:
             scale = (1.0 - a) * (-torch.sigmoid(-kappa * d_star))  # d f_colli / d d, weighted
             arm_closest = value.arm_clearance <= d_hand
             s_star = _gather(s_arm, branch)  # (B,)
-            c_arm = _gather(_gather(centres, branch), s_star)  # (B, 3)
-            if hc is not None:
-                c_hand = hc[torch.arange(B), s_hand]
+            frame = self._frame[s_star]
+            rows = torch.arange(B)
+            c_arm = (fk_star.R[rows, frame] @ self._centre[s_star].to(dtype).unsqueeze(-1)).squeeze(-1) + fk_star.p[
+                rows, frame]  # (B, 3)
+            if self.use_hand_spheres:
+                local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype)
+                local = local[s_hand] if local.dim() == 2 else local[rows, s_hand]
+                c_hand = (x[:, :3, :3] @ local.unsqueeze(-1)).squeeze(-1) + x[:, :3, 3]
                 point = torch.where(arm_closest[:, None], c_arm, c_hand)
             else:
                 point = c_arm
             _, normal, _ = self.scene.query(point, grad=True)
-            frame = self._frame[s_star]
             Jp = arm.tree.point_jacobian(fk_star, frame, c_arm)[:, :3, :]  # (B, 3, n)
             g_arm = (Jp.transpose(-1, -2) @ normal.unsqueeze(-1)).squeeze(-1)
             dfdq = dfdq + torch.where(arm_closest[:, None], scale[:, None] * g_arm, torch.zeros_like(g_arm))
-            if hc is not None:
+            if self.use_hand_spheres:
                 lever = point - x[:, :3, 3]
                 twist = torch.cat([normal, torch.linalg.cross(lever, normal)], dim=-1)
                 dfdx = dfdx + torch.where(arm_closest[:, None], torch.zeros_like(twist), scale[:, None] * twist)

@@ -3,7 +3,7 @@ component by component, for fused kernels.
 
 `Scene.query` evaluates (N, M, 3) tensors per obstacle kind: many separate passes over
 memory. `min_distance` takes the x, y, z coordinates as separate tensors of any shape and
-only uses elementwise operations and reductions over the obstacle axis, so torch.compile
+only uses elementwise operations, so torch.compile
 turns it (together with whatever computes the points) into one loop with no intermediate
 tensors. The formulas are the ones of armaware_ros.scene.primitives (distance only);
 test_scene checks that both agree.
@@ -57,11 +57,11 @@ def pack(obstacles, dtype: torch.dtype = torch.float32) -> PackedPrimitives:
 
 
 def _local(x, y, z, T):
-    """Points (...) in the frames of M obstacles: three (..., M) tensors, R^T (p - t)."""
-    dx, dy, dz = x[..., None] - T[:, 9], y[..., None] - T[:, 10], z[..., None] - T[:, 11]
-    return (dx * T[:, 0] + dy * T[:, 3] + dz * T[:, 6],
-            dx * T[:, 1] + dy * T[:, 4] + dz * T[:, 7],
-            dx * T[:, 2] + dy * T[:, 5] + dz * T[:, 8])
+    """Points in the frame of one obstacle row T (15,): R^T (p - t), as three tensors."""
+    dx, dy, dz = x - T[9], y - T[10], z - T[11]
+    return (dx * T[0] + dy * T[3] + dz * T[6],
+            dx * T[1] + dy * T[4] + dz * T[7],
+            dx * T[2] + dy * T[5] + dz * T[8])
 
 
 def _hypot2(a, b):
@@ -70,27 +70,33 @@ def _hypot2(a, b):
 
 def min_distance(x, y, z, box, sphere, cylinder, capsule, plane):
     """Smallest signed distance over all packed obstacles at the points (x, y, z) (three tensors
-    of one shape) -> tensor of that shape (+inf without obstacles)."""
+    of one shape) -> tensor of that shape (+inf without obstacles).
+
+    One obstacle at a time rather than a reduction over an obstacle axis: inductor then
+    vectorizes over the points (measured 4x faster than the reduced form for four boxes). The
+    price: torch.compile specializes on the number of obstacles of each kind."""
     best = torch.full_like(x, float("inf"))
-    if box.shape[0]:
-        lx, ly, lz = _local(x, y, z, box)
-        qx, qy, qz = lx.abs() - box[:, 12], ly.abs() - box[:, 13], lz.abs() - box[:, 14]
+    for i in range(box.shape[0]):
+        T = box[i]
+        lx, ly, lz = _local(x, y, z, T)
+        qx, qy, qz = lx.abs() - T[12], ly.abs() - T[13], lz.abs() - T[14]
         ox, oy, oz = qx.clamp_min(0.0), qy.clamp_min(0.0), qz.clamp_min(0.0)
         d = (ox * ox + oy * oy + oz * oz).sqrt() + torch.maximum(torch.maximum(qx, qy), qz).clamp_max(0.0)
-        best = torch.minimum(best, d.amin(dim=-1))
-    if sphere.shape[0]:
-        lx, ly, lz = _local(x, y, z, sphere)
-        best = torch.minimum(best, ((lx * lx + ly * ly + lz * lz).sqrt() - sphere[:, 12]).amin(dim=-1))
-    if cylinder.shape[0]:
-        lx, ly, lz = _local(x, y, z, cylinder)
-        qr, qz = _hypot2(lx, ly) - cylinder[:, 12], lz.abs() - cylinder[:, 13]
-        d = _hypot2(qr.clamp_min(0.0), qz.clamp_min(0.0)) + torch.maximum(qr, qz).clamp_max(0.0)
-        best = torch.minimum(best, d.amin(dim=-1))
-    if capsule.shape[0]:
-        lx, ly, lz = _local(x, y, z, capsule)
-        h = capsule[:, 13]
-        off = lz - torch.maximum(torch.minimum(lz, h), -h)
-        best = torch.minimum(best, ((lx * lx + ly * ly + off * off).sqrt() - capsule[:, 12]).amin(dim=-1))
-    if plane.shape[0]:
-        best = torch.minimum(best, _local(x, y, z, plane)[2].amin(dim=-1))
+        best = torch.minimum(best, d)
+    for i in range(sphere.shape[0]):
+        T = sphere[i]
+        lx, ly, lz = _local(x, y, z, T)
+        best = torch.minimum(best, (lx * lx + ly * ly + lz * lz).sqrt() - T[12])
+    for i in range(cylinder.shape[0]):
+        T = cylinder[i]
+        lx, ly, lz = _local(x, y, z, T)
+        qr, qz = _hypot2(lx, ly) - T[12], lz.abs() - T[13]
+        best = torch.minimum(best, _hypot2(qr.clamp_min(0.0), qz.clamp_min(0.0)) + torch.maximum(qr, qz).clamp_max(0.0))
+    for i in range(capsule.shape[0]):
+        T = capsule[i]
+        lx, ly, lz = _local(x, y, z, T)
+        off = lz - torch.maximum(torch.minimum(lz, T[13]), -T[13])
+        best = torch.minimum(best, (lx * lx + ly * ly + off * off).sqrt() - T[12])
+    for i in range(plane.shape[0]):
+        best = torch.minimum(best, _local(x, y, z, plane[i])[2])
     return best
