@@ -162,6 +162,27 @@ def _prepare(candidate: tuple[str, str, float | None, float, float, float]) -> t
     return family, spec, float(scale), np.round(T, 9).tolist()
 
 
+def random_urdf_candidates(rng: np.random.Generator, height_range: tuple[float, float], max_size: float
+                           ) -> list[tuple[str, str, float | None, float, float, float]]:
+    """Every random_urdf mesh in the seeded order with its target height: the first draws of
+    `rng` (the object set's generator, right after its creation)."""
+    specs = random_urdf_specs()
+    order = rng.permutation(len(specs))
+    heights = rng.uniform(*height_range, size=len(specs))
+    return [("random_urdf", specs[i], None, float(heights[k]), max_size, 0.0) for k, i in enumerate(order)]
+
+
+def prepare_candidate(candidate: tuple[str, str, float | None, float, float, float]) -> ObjectEntry | None:
+    """One random_urdf candidate of random_urdf_candidates as an entry (split "test"), or None
+    when its mesh is unusable."""
+    item = _prepare(candidate)
+    if item is None:
+        return None
+    family, spec, scale, T = item
+    name = spec.rsplit("/", 1)[-1].removesuffix(".obj")
+    return ObjectEntry(id=f"{family}_{name}", family=family, mesh=spec, scale=scale, rest_pose=T, split="test")
+
+
 def build_object_set(seed: int = 0, num_random_urdf: int | None = None, num_primitives: int = 120,
                      test_fraction: float = 0.1, height_range: tuple[float, float] = (0.04, 0.10),
                      max_size: float = 0.18, map_fn=map) -> list[ObjectEntry]:
@@ -176,10 +197,7 @@ def build_object_set(seed: int = 0, num_random_urdf: int | None = None, num_prim
     map (the stable-pose computation is the slow part).
     """
     rng = np.random.default_rng(seed)
-    specs = random_urdf_specs()
-    order = rng.permutation(len(specs))
-    heights = rng.uniform(*height_range, size=len(specs))
-    candidates = [("random_urdf", specs[i], None, float(heights[k]), max_size, 0.0) for k, i in enumerate(order)]
+    candidates = random_urdf_candidates(rng, height_range, max_size)
     if num_random_urdf is not None:  # about 2 % are not watertight: a margin avoids wasted work
         candidates = candidates[:int(num_random_urdf * 1.05) + 10]
     prepared = []
