@@ -11,7 +11,7 @@ from armaware_ros.data.synthesis import load_config, synthesize
 
 def _tiny_config():
     config = load_config()
-    config["objects"].update(num_random_urdf=1, num_primitives=1)
+    config["objects"].update(num_random_urdf=1, num_primitives=1, package_objects=[])
     config["per_object"].update(target_successes=1, batch=3, max_candidates=3, max_tries_per_batch=200)
     return config
 
@@ -51,6 +51,21 @@ def test_resume_skips_finished_objects(tmp_path):
     assert any("2 of 2 objects already done; 0 to go" in line for line in lines)
     raw = json.loads((out / "manifest.json").read_text())
     assert raw["version"] == "grasps_v1" and raw["hand"] == "allegro_right"
+
+
+def test_package_objects_added_to_the_config_are_appended_on_resume(tmp_path):
+    out, work, _ = _run(tmp_path, "append", workers=1)
+    before = load_manifest(out).objects
+    config = _tiny_config()
+    config["objects"]["package_objects"] = ["robosuite:models/assets/objects/meshes/lemon.stl"]
+    lines = []
+    synthesize(config, out, work, workers=1, command="test", log=lines.append)
+    after = load_manifest(out).objects
+    assert after[:2] == before and len(after) == 3
+    assert after[2].id == "package_robosuite_lemon" and after[2].family == "package"
+    assert after[2].split == "test"  # the only package object: its family's one test object
+    assert any("2 of 3 objects already done; 1 to go" in line for line in lines)
+    assert (load_grasps(out, "test").object_index == 2).sum() >= 1  # the lemon was synthesized
 
 
 def test_raised_targets_continue_the_same_stream():

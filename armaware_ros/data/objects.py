@@ -70,7 +70,14 @@ def primitive_mesh(spec: str) -> trimesh.Trimesh:
 def _source_mesh_cached(spec: str) -> trimesh.Trimesh:
     if spec.startswith("primitive:"):
         return primitive_mesh(spec)
-    mesh = trimesh.load(resolve(spec), force="mesh", process=True)
+    if "*" in spec:  # several files (e.g. the convex parts of a decomposition) as one mesh
+        folder, pattern = spec.rsplit("/", 1)
+        files = sorted(resolve(folder).glob(pattern))
+        if not files:
+            raise ValueError(f"object mesh '{spec}' matches no file")
+        mesh = trimesh.util.concatenate([trimesh.load(f, force="mesh", process=True) for f in files])
+    else:
+        mesh = trimesh.load(resolve(spec), force="mesh", process=True)
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ValueError(f"object mesh '{spec}' did not load as a triangle mesh")
     return mesh
@@ -92,7 +99,7 @@ def table_mesh(entry: ObjectEntry) -> trimesh.Trimesh:
 def convex_parts(entry: ObjectEntry) -> list[np.ndarray]:
     """Vertex arrays (table frame) of the object's convex collision parts."""
     mesh = table_mesh(entry)
-    if entry.family == "random_urdf":
+    if entry.family in ("random_urdf", "package"):
         parts = mesh.split(only_watertight=False)
         return [np.asarray(p.vertices) for p in parts if len(p.vertices) >= 4]
     return [np.asarray(mesh.vertices)]
@@ -183,9 +190,36 @@ def prepare_candidate(candidate: tuple[str, str, float | None, float, float, flo
     return ObjectEntry(id=f"{family}_{name}", family=family, mesh=spec, scale=scale, rest_pose=T, split="test")
 
 
+def _package_object_name(spec: str) -> str:
+    """"robosuite:.../meshes/bread.stl" -> "robosuite_bread"; ".../apple/textured_coacd_*.stl" -> "..._apple"."""
+    source, rel = spec.split(":", 1)
+    parts = rel.split("/")
+    stem = parts[-1].rsplit(".", 1)[0]
+    return f"{source}_{parts[-2] if '*' in stem else stem}"
+
+
+def package_object_entries(specs: list[str], seed: int, test_fraction: float, max_size: float) -> list[ObjectEntry]:
+    """YCB-like meshes shipped in installed packages (family "package") at their real size,
+    unless their largest side exceeds `max_size`, with a split seeded on its own, so that adding
+    them leaves every other object's split unchanged."""
+    entries = []
+    for spec in specs:
+        scale = min(1.0, max_size / float(source_mesh(spec).extents.max()))
+        item = _prepare(("package", spec, scale, 0.0, max_size, 0.0))
+        if item is None:
+            raise ValueError(f"package object '{spec}' is not a watertight mesh")
+        entries.append(ObjectEntry(id=f"package_{_package_object_name(spec)}", family="package", mesh=spec,
+                                   scale=item[2], rest_pose=item[3], split="train"))
+    if entries:
+        rng = np.random.default_rng([seed, 3])
+        for k in rng.choice(len(entries), size=max(1, int(round(test_fraction * len(entries)))), replace=False):
+            entries[int(k)].split = "test"
+    return entries
+
+
 def build_object_set(seed: int = 0, num_random_urdf: int | None = None, num_primitives: int = 120,
                      test_fraction: float = 0.1, height_range: tuple[float, float] = (0.04, 0.10),
-                     max_size: float = 0.18, map_fn=map) -> list[ObjectEntry]:
+                     max_size: float = 0.18, package_objects: tuple[str, ...] = (), map_fn=map) -> list[ObjectEntry]:
     """The seeded object set with its train / test split.
 
     random_urdf meshes are taken in a seeded order; those that are not watertight are
@@ -194,7 +228,8 @@ def build_object_set(seed: int = 0, num_random_urdf: int | None = None, num_prim
     the largest side is `max_size` (flat blobs scaled by their largest side would be too
     thin for the hand). Primitives are sized directly in metres. The split is seeded and by
     object: `test_fraction` of every family goes to test. `map_fn` may be a process pool's
-    map (the stable-pose computation is the slow part).
+    map (the stable-pose computation is the slow part). `package_objects` (mesh specs) come
+    last, see package_object_entries.
     """
     rng = np.random.default_rng(seed)
     candidates = random_urdf_candidates(rng, height_range, max_size)
@@ -221,4 +256,4 @@ def build_object_set(seed: int = 0, num_random_urdf: int | None = None, num_prim
         name = spec.rsplit("/", 1)[-1].removesuffix(".obj") if family == "random_urdf" else f"{k:04d}"
         entries.append(ObjectEntry(id=f"{family}_{name}", family=family, mesh=spec, scale=scale, rest_pose=T,
                                    split="test" if k in test else "train"))
-    return entries
+    return entries + package_object_entries(list(package_objects), seed, test_fraction, max_size)

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from armaware_ros.data.objects import ObjectEntry, build_object_set
+from armaware_ros.data.objects import ObjectEntry, build_object_set, package_object_entries
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO_ROOT / "config" / "synthesis.yaml"
@@ -258,7 +258,8 @@ def load_config(path: str | Path = DEFAULT_CONFIG) -> dict:
 def object_set(config: dict, workers: int = 1) -> list[ObjectEntry]:
     o = config["objects"]
     kwargs = dict(seed=int(config["seed"]), num_random_urdf=o["num_random_urdf"], num_primitives=o["num_primitives"],
-                  test_fraction=o["test_fraction"], height_range=tuple(o["height_range"]), max_size=o["max_size"])
+                  test_fraction=o["test_fraction"], height_range=tuple(o["height_range"]), max_size=o["max_size"],
+                  package_objects=tuple(o.get("package_objects", ())))
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             return build_object_set(map_fn=lambda f, xs: pool.map(f, xs, chunksize=8), **kwargs)
@@ -278,6 +279,13 @@ def synthesize(config: dict, out: Path, work: Path, workers: int = 1, ray_addres
                              f"the config asks for {config['version']} / {config['seed']}: use another --out")
         entries = [ObjectEntry.from_json(o) for o in raw["objects"]]
         log(f"resuming with the {len(entries)} objects of {manifest_path}")
+        known = {e.mesh for e in entries}
+        o = config["objects"]
+        added = [s for s in o.get("package_objects", ()) if s not in known]
+        if added:  # package objects joined the config: append them, nothing else changes
+            entries += package_object_entries(added, int(config["seed"]), o["test_fraction"], o["max_size"])
+            write_manifest(out, config, entries, raw.get("command", command))
+            log(f"added {len(added)} package objects to {manifest_path}")
     else:
         log("building the object set (stable poses) ...")
         entries = object_set(config, workers)
