@@ -10,6 +10,8 @@ tolerance, joints in limits), then by the evaluator's success probability.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import torch
 
@@ -38,6 +40,25 @@ class GraspPipeline:
         """Everything from names or paths; a missing file raises FileNotFoundError naming it."""
         return cls(load_grasp_model(weights or None), load_arm(arm), load_scene(scene),
                    load_sampler_options(sampler_config or None))
+
+    def warm_up(self, num_candidates: int = 40) -> float:
+        """One generation on a synthetic 6 x 6 x 10 cm box standing on the scene's support (or
+        0.5 m in front of the arm), so that the first real request does not pay for compiling
+        the clearance kernels for this scene (armaware_ros.constraints.fused_clearance).
+        Returns the seconds it took."""
+        start = time.perf_counter()
+        support = next((o for o in self._file_scene.obstacles if o.id == self._file_scene.support), None)
+        if support is not None and support.kind == "box":
+            centre = support.pose[:3, 3] + np.array([0.0, 0.0, support.size[2] / 2 + 0.05])
+        else:
+            centre = np.array([0.5, 0.0, 0.05 + (support.pose[2, 3] if support is not None else 0.0)])
+        rng = np.random.default_rng(0)
+        half = np.array([0.03, 0.03, 0.05])
+        points = rng.uniform(-half, half, (512, 3))
+        face = rng.integers(0, 3, 512)  # put each point on one face of the box
+        points[np.arange(512), face] = rng.choice([-1.0, 1.0], 512) * half[face]
+        self.generate(GraspRequest(points_base=points + centre, num_grasps=1, num_candidates=num_candidates))
+        return time.perf_counter() - start
 
     @property
     def arm_joint_names(self) -> list[str]:

@@ -20,3 +20,4 @@ grasp_server:
     lambda_s: -1.0               # < 0: take lambda_s from the sampler config
     regrasp_on_cloud: false
     markers_max: 10
+    warm_up: true                # one generation before the service is offered (compiles kernels)

@@ -81,7 +81,7 @@ def cell(tmp_path_factory):
     with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, log_path=logs / "hw.log") as hw, \
             node_process("armaware_ros.nodes.grasp_server", log_path=logs / "server.log") as server:
         c = Cell()
-        assert c.client.wait_until_ready(120.0), (logs / "server.log").read_text()
+        assert c.client.wait_until_ready(240.0), (logs / "server.log").read_text()
         assert c.spin_until(lambda: c.joints is not None, 120.0), (logs / "hw.log").read_text()
         c.logs, c.hw, c.server = logs, hw, server
         yield c

@@ -35,7 +35,9 @@ def server(tmp_path_factory):
                       "config/grasp_server.yaml", "-p", f"max_cloud_points:={CLOUD_LIMIT}",
                       log_path=log) as proc:
         client = GraspClient()
-        assert client.wait_until_ready(90.0), f"grasp_server did not come up:\n{log.read_text()}"
+        assert client.wait_until_ready(240.0), f"grasp_server did not come up:\n{log.read_text()}"
+        # the service is offered only after the warm-up generation (kernel compilation) ran
+        assert "warm-up took" in log.read_text(), log.read_text()
         yield client, proc, log
         client.destroy()
         assert proc.poll() is None, f"grasp_server died:\n{log.read_text()}"

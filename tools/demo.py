@@ -70,7 +70,7 @@ def main() -> int:
     client = GraspClient()
     try:
         t0 = time.perf_counter()
-        if not client.wait_until_ready(120.0):
+        if not client.wait_until_ready(240.0):
             print("[demo] error: grasp_server did not come up; see demo_output/grasp_server.log", file=sys.stderr)
             return 1
         cloud = client.latest_cloud("/object_cloud", timeout_s=120.0)

@@ -76,6 +76,7 @@ PARAMETERS = {
     "lambda_s": (-1.0, _float("joint-proximity weight lambda_s; < 0: sampler.yaml's", -1.0, 1e6)),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
+    "warm_up": (True, _flag("run one generation before offering the service (compiles the clearance kernels)")),
 }
 
 
@@ -92,6 +93,9 @@ class GraspServer(Node):
             pipeline = GraspPipeline.load(arm=self._p("arm"), scene=self._p("scene"), weights=self._p("weights"),
                                           sampler_config=self._p("sampler_config"))
         self.pipeline = pipeline
+        if self._p("warm_up"):
+            self.get_logger().info("warming up (first generation compiles the clearance kernels) ...")
+            self.get_logger().info(f"warm-up took {pipeline.warm_up():.1f} s")
         self._lock = threading.Lock()
         self._latest_cloud: PointCloud2 | None = None
         self._latest_joints: JointState | None = None
