@@ -136,10 +136,10 @@ class ArmConstraints:
                             self._frame, self._centre[None].float(), self._radius.float())
         return d.to(fk.R.dtype).view(B, K), s.view(B, K)
 
-    def hand_clearance(self, x: torch.Tensor, hand_joints: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
-        """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere."""
-        local = self.arm.hand.sphere_centres(hand_joints, dtype=torch.float32)
-        local = local[None] if local.dim() == 2 else local
+    def hand_clearance(self, x: torch.Tensor, local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere;
+        local: the sphere centres in the hand frame, (S, 3) or (B, S, 3) (Hand.sphere_centres)."""
+        local = (local[None] if local.dim() == 2 else local).float()
         frame = torch.zeros(local.shape[1], dtype=torch.long)
         d, s = self._kernel(self.scene, x[:, None, :3, :3].float(), x[:, None, :3, 3].float(), frame, local,
                             self._hand_radius.float())
@@ -188,7 +188,9 @@ class ArmConstraints:
         # Collision: smallest clearance over the arm's spheres (per branch) and the hand's.
         d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
         if self.use_hand_spheres:
-            d_hand, s_hand = self.hand_clearance(x, hand_joints)
+            # the hand's FK is the costliest part for small batches: once per evaluation
+            hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype)
+            d_hand, s_hand = self.hand_clearance(x, hand_local)
         else:
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
@@ -248,8 +250,7 @@ class ArmConstraints:
             c_arm = (fk_star.R[rows, frame] @ self._centre[s_star].to(dtype).unsqueeze(-1)).squeeze(-1) + fk_star.p[
                 rows, frame]  # (B, 3)
             if self.use_hand_spheres:
-                local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype)
-                local = local[s_hand] if local.dim() == 2 else local[rows, s_hand]
+                local = hand_local[s_hand] if hand_local.dim() == 2 else hand_local[rows, s_hand]
                 c_hand = (x[:, :3, :3] @ local.unsqueeze(-1)).squeeze(-1) + x[:, :3, 3]
                 point = torch.where(arm_closest[:, None], c_arm, c_hand)
             else:
