@@ -5,7 +5,26 @@ num_inference_steps: 10        # T_N, DDIM steps
 num_ik_solutions: null         # IK branches used (null: all the arm's solver returns: UR5 8, Panda 10)
 gradient_at: x0                # x0: grad g at the predicted clean pose x0_hat (paper default) | xt: at the noisy x_t
 nullspace_projection: false    # project grad g onto the null space of "keep the palm centre fixed"
-gradient_clip: 1.0             # max norm of grad g per candidate in the normalized 9-D pose space (null: off)
+# How grad g becomes a step (issue 6). "vector": the paper's update read literally,
+# x_{t-1} = x_{t-1}^DDIM - (beta_t / 2) clip(dg/dv) with v the normalized 9-D vector; in v a
+# translation is scaled by s = 0.1 m twice, so the step is mostly a rotation about the wrist,
+# and pushed hard it carries the hand away from the object (S1: palm 0.37 m off, GSR 0).
+# "pose": a step in metric pose units, translation (m) and rotation (rad) clipped separately,
+# about the guidance_pivot, taken on x0_hat and re-noised with DDIM's own noise
+# (apply_at: x0), repeated guidance_iterations times per denoising step. S1 UR5, 40 objects:
+# FR 44.8 % vs 27.8 % (vector) and 14.8 % (RS), GSR 39.7 / 32.4 / 32.2 (40 test objects x 10).
+guidance_space: pose           # pose | vector
+gradient_clip: 1.0             # vector: max norm of dg/dv per candidate (null: off); also PSR's clip
+pose_step_gain: 0.0005         # pose: step = -gain (G_p, G_w / guidance_length^2) before the clips (m^2)
+guidance_length: 0.1           # pose: metres per radian of the step's metric
+max_step_m: 0.001              # pose: max translation per step (m; null: off)
+max_step_rad: 0.2              # pose: max rotation per step (rad; null: off)
+guidance_pivot: object         # pose: rotate about the object's cloud centroid (object) or the wrist origin (wrist)
+apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it (the step times sqrt(abar_prev));
+                               #   xt = add the step to x_{t-1} as the paper's update does
+step_schedule: constant        # pose: constant | beta (each step times beta_t / 2, as the paper's update)
+guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated (and lambda_c updated) after each
+guided_steps: null             # guide only the first N denoising steps (null: all)
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
 alpha: 0.5                     # f_c = alpha f_reach + (1 - alpha) f_colli

@@ -14,7 +14,14 @@ import torch
 from armaware_ros.evaluation.synthetic_model import box_cloud, synthetic_grasp_model
 from armaware_ros.guidance import ArmAwareSampler, load_sampler_options
 from armaware_ros.guidance.arm_value import ArmConstraints, CostWeights
-from armaware_ros.guidance.pose_gradient import palm_point_nullspace, twist_to_vector_gradient
+from armaware_ros.guidance.pose_gradient import (
+    apply_twist,
+    gradient_at_pivot,
+    palm_point_nullspace,
+    twist_step,
+    twist_step_to_vector,
+    twist_to_vector_gradient,
+)
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.model.normalization import PoseNormalizer
 from armaware_ros.scene.scene_file import load_scene
@@ -52,6 +59,10 @@ def test_options_defaults_overrides_and_errors():
         o.replace(alpha=1.5)
     with pytest.raises(ValueError, match="gradient_at"):
         o.replace(gradient_at="noise")
+    for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
+                     ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0)):
+        with pytest.raises(ValueError, match=key):
+            o.replace(**{key: bad})
 
 
 def test_closed_form_gradient_matches_finite_differences(ur5):
@@ -115,6 +126,35 @@ def test_twist_to_vector_gradient_matches_finite_differences():
         assert torch.allclose(analytic[:, i], fd, atol=1e-6)
 
 
+def test_pose_step_is_metric_clipped_per_part_and_pivots_about_the_object():
+    gen = torch.Generator().manual_seed(3)
+    norm = PoseNormalizer(torch.tensor([0.6, 0.0, 0.25], dtype=torch.float64), 0.1)
+    R = torch.linalg.qr(torch.randn(6, 3, 3, generator=gen, dtype=torch.float64))[0]
+    R = R * torch.sign(torch.linalg.det(R))[:, None, None]
+    T = torch.eye(4, dtype=torch.float64).repeat(6, 1, 1)
+    T[:, :3, :3] = R
+    T[:, :3, 3] = norm.centroid + 0.1 * torch.randn(6, 3, generator=gen, dtype=torch.float64)
+    v = norm.to_vector(T)
+    # per-part clip: translation <= max_m (m), rotation <= max_rad (rad); gradient G_w / length^2
+    G = torch.randn(6, 6, generator=gen, dtype=torch.float64) * 50
+    xi = twist_step(G, 1.0, 0.1, 0.002, 0.1)
+    assert torch.allclose(xi[:, :3].norm(dim=-1), torch.full((6,), 0.002, dtype=torch.float64))
+    assert torch.allclose(xi[:, 3:].norm(dim=-1), torch.full((6,), 0.1, dtype=torch.float64))
+    assert torch.allclose(twist_step(G, 1e-6, 0.1, None, None), -1e-6 * torch.cat([G[:, :3], G[:, 3:] / 0.01], -1))
+    # the vector change is the exact move of the pose; about the centroid it keeps |p - c|
+    c = norm.centroid
+    xi = torch.cat([torch.zeros(6, 3, dtype=torch.float64), 0.3 * torch.randn(6, 3, generator=gen,
+                                                                                 dtype=torch.float64)], -1)
+    moved = norm.to_matrix(v + twist_step_to_vector(xi, v, norm, c))
+    assert torch.allclose(moved, apply_twist(T, xi, c), atol=1e-12)
+    assert torch.allclose((moved[:, :3, 3] - c).norm(dim=-1), (T[:, :3, 3] - c).norm(dim=-1), atol=1e-12)
+    # the gradient about the pivot is the directional derivative of the wrist-twist gradient
+    Gp = gradient_at_pivot(G, T, c)
+    w = 1e-6 * torch.randn(6, 3, generator=gen, dtype=torch.float64)
+    d = apply_twist(T, torch.cat([torch.zeros_like(w), w], -1), c)[:, :3, 3] - T[:, :3, 3]
+    assert torch.allclose((Gp[:, 3:] * w).sum(-1), (G[:, :3] * d).sum(-1) + (G[:, 3:] * w).sum(-1), atol=1e-9)
+
+
 def test_nullspace_projection_keeps_the_palm_point_fixed(ur5):
     gen = torch.Generator().manual_seed(1)
     x = ur5.wrist_pose(ur5.home + 0.3 * torch.randn(5, 6, generator=gen, dtype=torch.float64))
@@ -147,9 +187,12 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
 
 
 @pytest.mark.parametrize("change", [
-    {"gradient_at": "xt"}, {"nullspace_projection": True}, {"gradient_clip": 5.0}, {"lambda_c_init": 300.0},
+    {"gradient_at": "xt"}, {"nullspace_projection": True}, {"lambda_c_init": 300.0},
     {"eta_lambda": 0.0}, {"alpha": 0.9}, {"kappa": 20.0}, {"lambda_q": 0.5}, {"num_ik_solutions": 2},
     {"num_inference_steps": 5}, {"use_collision": False}, {"use_reach": False}, {"hand_spheres": False},
+    {"guidance_space": "vector"}, {"guidance_space": "vector", "gradient_clip": 5.0}, {"pose_step_gain": 1e-2},
+    {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
+    {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

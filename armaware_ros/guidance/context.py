@@ -17,7 +17,14 @@ import torch
 
 from armaware_ros.guidance.arm_value import ArmConstraints, ArmValue, CostWeights
 from armaware_ros.guidance.options import SamplerOptions
-from armaware_ros.guidance.pose_gradient import clip_norm, palm_point_nullspace, twist_to_vector_gradient
+from armaware_ros.guidance.pose_gradient import (
+    clip_norm,
+    gradient_at_pivot,
+    palm_point_nullspace,
+    twist_step,
+    twist_step_to_vector,
+    twist_to_vector_gradient,
+)
 from armaware_ros.guidance.result import SampleResult
 from armaware_ros.model.sampler import CloudConditioning, GraspSampler
 from armaware_ros.sim.hand_model import load_hand_config
@@ -145,6 +152,23 @@ class SamplingContext:
             # gradient: such candidates get no guidance in this step rather than NaNs.
             g = torch.where(torch.isfinite(g).all(dim=-1, keepdim=True), g, torch.zeros_like(g))
             return clip_norm(g, self.options.gradient_clip)
+
+    def pose_step(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+        """Twist gradient at the poses of v -> the descent step in metric pose units
+        (pose_gradient.twist_step), as a change of the normalized vectors (B, 9)."""
+        o = self.options
+        with self.timer("conversion"):
+            T = self.cond.normalizer.to_matrix(v).double()
+            if o.nullspace_projection:
+                grad_twist = palm_point_nullspace(grad_twist, T, self.palm_point)
+            pivot = None
+            if o.guidance_pivot == "object":
+                pivot = self.cond.normalizer.centroid.double()
+                grad_twist = gradient_at_pivot(grad_twist, T, pivot)
+            xi = twist_step(grad_twist, o.pose_step_gain, o.guidance_length, o.max_step_m, o.max_step_rad)
+            xi = torch.where(torch.isfinite(xi).all(dim=-1, keepdim=True), xi, torch.zeros_like(xi))
+            dv = twist_step_to_vector(xi, v, self.cond.normalizer, pivot)
+            return torch.where(torch.isfinite(dv).all(dim=-1, keepdim=True), dv, torch.zeros_like(dv))
 
     # ---- the shared evaluation protocol -------------------------------------------------
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None) -> SampleResult:

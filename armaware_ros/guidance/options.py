@@ -19,6 +19,10 @@ import yaml
 from armaware_ros.kinematics.config_paths import config_dir
 
 GRADIENT_AT = ("x0", "xt")
+GUIDANCE_SPACE = ("vector", "pose")
+APPLY_AT = ("xt", "x0")
+STEP_SCHEDULE = ("beta", "constant")
+GUIDANCE_PIVOT = ("wrist", "object")
 
 
 @dataclass(frozen=True)
@@ -28,6 +32,16 @@ class SamplerOptions:
     gradient_at: str = "x0"
     nullspace_projection: bool = False
     gradient_clip: float | None = 1.0
+    guidance_space: str = "pose"
+    pose_step_gain: float = 5e-4
+    guidance_length: float = 0.1
+    max_step_m: float | None = 0.001
+    max_step_rad: float | None = 0.2
+    step_schedule: str = "constant"
+    guidance_pivot: str = "object"
+    guided_steps: int | None = None
+    guidance_iterations: int = 5
+    apply_at: str = "x0"
     lambda_c_init: float = 30.0
     eta_lambda: float = 300.0
     alpha: float = 0.5
@@ -55,6 +69,16 @@ class SamplerOptions:
         need(self.num_ik_solutions is None or self.num_ik_solutions >= 1, "num_ik_solutions", "must be >= 1 or null")
         need(self.gradient_at in GRADIENT_AT, "gradient_at", f"must be one of {GRADIENT_AT}")
         need(self.gradient_clip is None or self.gradient_clip > 0, "gradient_clip", "must be > 0 or null")
+        need(self.guidance_space in GUIDANCE_SPACE, "guidance_space", f"must be one of {GUIDANCE_SPACE}")
+        need(self.pose_step_gain > 0, "pose_step_gain", "must be > 0")
+        need(self.guidance_length > 0, "guidance_length", "must be > 0")
+        need(self.max_step_m is None or self.max_step_m > 0, "max_step_m", "must be > 0 or null")
+        need(self.max_step_rad is None or self.max_step_rad > 0, "max_step_rad", "must be > 0 or null")
+        need(self.step_schedule in STEP_SCHEDULE, "step_schedule", f"must be one of {STEP_SCHEDULE}")
+        need(self.guidance_pivot in GUIDANCE_PIVOT, "guidance_pivot", f"must be one of {GUIDANCE_PIVOT}")
+        need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
+        need(self.guidance_iterations >= 1, "guidance_iterations", "must be >= 1")
+        need(self.apply_at in APPLY_AT, "apply_at", f"must be one of {APPLY_AT}")
         need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
         need(self.eta_lambda >= 0, "eta_lambda", "must be >= 0")
         need(0.0 <= self.alpha <= 1.0, "alpha", "must lie in [0, 1]")

@@ -64,6 +64,46 @@ def palm_point_nullspace(grad_twist: torch.Tensor, wrist: torch.Tensor, palm_poi
     return grad_twist - correction.squeeze(-1)
 
 
+def twist_step(grad_twist: torch.Tensor, gain: float, length_m: float, max_m: float | None,
+               max_rad: float | None) -> torch.Tensor:
+    """A descent step in metric pose units from a twist gradient (B, 6): the steepest descent
+    direction of g under the metric |dp|^2 + length^2 |dw|^2, i.e. xi = -gain (G_p, G_w / length^2),
+    then translation and rotation clipped separately to max_m (m) and max_rad (rad)."""
+    lin = -gain * grad_twist[:, :3]
+    ang = -gain * grad_twist[:, 3:] / length_m**2
+    return torch.cat([clip_norm(lin, max_m), clip_norm(ang, max_rad)], dim=-1)
+
+
+def gradient_at_pivot(grad_twist: torch.Tensor, wrist: torch.Tensor, pivot: torch.Tensor) -> torch.Tensor:
+    """A twist gradient (B, 6) at the wrist origin -> the same gradient for twists about a pivot
+    point (3,) or (B, 3): a rotation w about the pivot moves the wrist origin by w x (p - pivot),
+    so dg/dw_pivot = G_w + (p - pivot) x G_p; the translation part is unchanged."""
+    r = wrist[:, :3, 3] - pivot.to(wrist)
+    return torch.cat([grad_twist[:, :3], grad_twist[:, 3:] + torch.linalg.cross(r, grad_twist[:, :3])], dim=-1)
+
+
+def apply_twist(x: torch.Tensor, xi: torch.Tensor, pivot: torch.Tensor | None = None) -> torch.Tensor:
+    """Poses x (B, 4, 4) moved by twists xi = (v, w) (B, 6) about a pivot point (default: each
+    wrist origin): R' = Exp(w) R, p' = pivot + Exp(w) (p - pivot) + v."""
+    from pytorch_kinematics import transforms as pkt
+
+    E = pkt.so3_exp_map(xi[:, 3:].to(x))
+    p = x[:, :3, 3]
+    c = p if pivot is None else pivot.to(x).expand_as(p)
+    out = x.clone()
+    out[:, :3, :3] = E @ x[:, :3, :3]
+    out[:, :3, 3] = c + (E @ (p - c).unsqueeze(-1)).squeeze(-1) + xi[:, :3].to(x)
+    return out
+
+
+def twist_step_to_vector(xi: torch.Tensor, v: torch.Tensor, normalizer: PoseNormalizer,
+                         pivot: torch.Tensor | None = None) -> torch.Tensor:
+    """The change of the normalized vectors v (B, 9) when their poses move by the twists xi (B, 6)
+    (about `pivot`, see apply_twist): vec(move(T(v))) - vec(T(v)), exact, in v's dtype."""
+    T = normalizer.to_matrix(v.double())
+    return (normalizer.to_vector(apply_twist(T, xi.double(), pivot)) - normalizer.to_vector(T)).to(v.dtype)
+
+
 def clip_norm(grad: torch.Tensor, max_norm: float | None) -> torch.Tensor:
     """Scale each row of grad (B, D) down to at most max_norm (None: unchanged)."""
     if max_norm is None:
