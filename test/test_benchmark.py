@@ -38,3 +38,18 @@ def test_two_object_run_writes_json_table_and_plot_and_resumes(tmp_path, capsys)
     assert main(args) == 0  # resumes: nothing left to compute
     assert "[" not in capsys.readouterr().err
     assert json.loads(out.read_text())["methods"] == report["methods"]
+
+
+def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):
+    work = tmp_path / "work"
+    common = ["--arm", "ur5", "--scene", "s2", "--objects", "2", "--grasps-per-object", "3", "--synthetic-model",
+              "--work", str(work), "--no-plot", "--no-gsr"]
+    assert main(common + ["--methods", "rs", "--out", str(tmp_path / "rs.json")]) == 0
+    first = {p.name: json.loads(p.read_text()) for p in work.glob("object_*.json")}
+    assert main(common + ["--methods", "rs,guided", "--out", str(tmp_path / "both.json")]) == 0
+    for name, before in first.items():
+        after = json.loads((work / name).read_text())
+        assert after["rs"] == before["rs"]  # not recomputed: the same timings too
+        assert "guided" in after
+    both = json.loads((tmp_path / "both.json").read_text())
+    assert both["methods"]["rs"] == json.loads((tmp_path / "rs.json").read_text())["methods"]["rs"]

@@ -328,17 +328,25 @@ def main(argv: list[str] | None = None) -> int:
     tasks, results = [], []
     for k, e in enumerate(entries):
         path = work / f"object_{k:04d}.json"
+        previous = {}
         if path.is_file():
-            r = json.loads(path.read_text())
-            if all(lbl in r for lbl in labels) and r["meta"]["object"] == e.id:
-                results.append(r)
-                continue
+            previous = json.loads(path.read_text())
+            if previous["meta"]["object"] != e.id:
+                previous = {}
+        missing = [m for m in methods if m[0] not in previous]
+        if not missing:
+            results.append(previous)
+            continue
+        # Methods already in the object's file are kept (same seeds, placement and cloud):
+        # a later run can add methods to a finished run.
         tasks.append({"arm": args.arm, "scene": args.scene, "model": model, "threads": args.threads,
-                      "methods": methods, "entry": e.to_json(), "index": k, "seed": args.seed,
-                      "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path)})
+                      "methods": missing, "entry": e.to_json(), "index": k, "seed": args.seed,
+                      "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path),
+                      "previous": previous})
     progress = Progress(len(entries), len(results))
 
     def on_result(task, result):
+        result = {**task["previous"], **result}
         tmp = Path(task["path"] + ".tmp")
         tmp.write_text(json.dumps(result))
         tmp.replace(task["path"])
