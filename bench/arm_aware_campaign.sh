@@ -2,9 +2,9 @@
 # Every figure of docs/results.md (issue 6), in priority order. Resumable: rerun to continue.
 #   bench/arm_aware_campaign.sh [OBJECTS] [PHASE]
 # OBJECTS: held-out objects of data/benchmark_objects (default 220: the dataset's test split plus
-#   meshes the dataset never used). PHASE: baselines (RS, PD, PSR: they do not depend on the
-#   guidance options), guided (the guided variants, added to the same per-object files), sweeps,
-#   or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
+#   meshes the dataset never used). PHASE: baselines (RS on all objects, PD and PSR on the first
+#   80: they do not depend on the guidance options), guided (the guided variants, added to the
+#   same per-object files), sweeps, or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
 #   WORKERS (env): processes per benchmark (default 2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,20 +15,24 @@ W=()
 [[ -n "${WEIGHTS:-}" ]] && W=(--weights "$WEIGHTS")
 G=(--objects "$N" --grasps-per-object 10 --seed 0 --dataset data/benchmark_objects --workers "${WORKERS:-2}" "${W[@]}")
 bench() { $PY.benchmark "${G[@]}" "$@"; }
+PAIRS=("ur5 s1" "ur5 b" "ur5 r" "ur5 s2" "ur5 s3" "panda s1" "panda s4")
 if [[ "$PHASE" == baselines || "$PHASE" == all ]]; then
-  bench --arm ur5 --scene s1 --methods rs,pd,psr
-  bench --arm ur5 --scene b --methods rs,pd,psr
-  bench --arm ur5 --scene r --methods rs,pd,psr
-  for s in s2 s3; do bench --arm ur5 --scene "$s" --methods rs; done
-  for s in s1 s4; do bench --arm panda --scene "$s" --methods rs; done
+  # RS everywhere; PD and PSR (ten times slower than RS) on the first 80 objects of S1, B, R.
+  for s in s1 b r; do bench --arm ur5 --scene "$s" --objects 80 --methods rs,pd,psr --no-plot \
+    --out ".cache/bench/baselines_ur5_$s.json"; done
+  for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --methods rs --no-plot \
+    --out ".cache/bench/rs_$1_$2.json"; done
 fi
 if [[ "$PHASE" == guided || "$PHASE" == all ]]; then
-  # Main tables (paper Tab. I-V); the baselines above are reused from the per-object files.
-  bench --arm ur5 --scene s1 --methods guided,rs,pd,psr
-  bench --arm ur5 --scene b --methods "guided,rs,guided[use_reach=false],guided[use_collision=false],pd,psr"
-  bench --arm ur5 --scene r --methods "guided,rs,guided[use_collision=false],guided[use_joint=false],pd,psr"
+  # Main tables (paper Tab. I-IV) on all objects; the baselines above come from the per-object files.
+  bench --arm ur5 --scene s1 --methods guided,rs
+  bench --arm ur5 --scene b --methods "guided,rs,guided[use_reach=false],guided[use_collision=false]"
+  bench --arm ur5 --scene r --methods "guided,rs,guided[use_collision=false],guided[use_joint=false]"
   for s in s2 s3; do bench --arm ur5 --scene "$s" --methods guided,rs; done
   for s in s1 s4; do bench --arm panda --scene "$s" --methods guided,rs; done
+  # Guided against PD and PSR (paper Tab. V) on the first 80 objects.
+  for s in s1 b r; do bench --arm ur5 --scene "$s" --objects 80 --methods guided,rs,pd,psr \
+    --out "docs/results/bench_ur5_${s}_pd_psr.json"; done
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   # Ablations and sweeps (paper Appendix A-B, A-C, IK count) on the first 40 objects.
