@@ -11,8 +11,9 @@ nullspace_projection: false    # project grad g onto the null space of "keep the
 # and pushed hard it carries the hand away from the object (S1: palm 0.37 m off, GSR 0).
 # "pose": a step in metric pose units, translation (m) and rotation (rad) clipped separately,
 # about the guidance_pivot, taken on x0_hat and re-noised with DDIM's own noise
-# (apply_at: x0), repeated guidance_iterations times per denoising step. S1 UR5, 40 objects:
-# FR 44.8 % vs 27.8 % (vector) and 14.8 % (RS), GSR 39.7 / 32.4 / 32.2 (40 test objects x 10).
+# (apply_at: x0), repeated guidance_iterations times per denoising step. UR5, all 76 test
+# objects x 10, pose / vector / RS: S1 FR 41.3 / 25.7 / 11.8 %, GSR 38.5 / 35.4 / 33.3 %;
+# S2 FR 39.6 / 30.3 / 12.0, GSR 40.2 / 44.8 / 46.2; S3 FR 47.0 / 33.6 / 12.4, GSR 39.5 / 39.6 / 45.7.
 guidance_space: pose           # pose | vector
 gradient_clip: 1.0             # vector: max norm of dg/dv per candidate (null: off); also PSR's clip
 pose_step_gain: 0.0005         # pose: step = -gain (G_p, G_w / guidance_length^2) before the clips (m^2)
