@@ -108,3 +108,16 @@ def resolve_config(name):
     from armaware_ros.kinematics.config_paths import find_config
 
     return find_config("arms", name)
+
+
+def test_compiled_forward_equals_forward():
+    from armaware_ros.kinematics.arm import load_arm
+
+    hand = load_arm("ur5").hand
+    q = hand.open_pose + 0.3 * torch.rand(7, hand.dof, dtype=torch.float64)
+    a, b = hand.tree.forward(q), hand.tree.compiled_forward(q)
+    assert torch.allclose(a.R, b.R, atol=1e-12) and torch.allclose(a.p, b.p, atol=1e-12)
+    # the open pose's centres are cached, and a copy is handed out
+    c = hand.sphere_centres(None)
+    c += 1.0
+    assert torch.allclose(hand.sphere_centres(None), hand.spheres.world_centres(hand.tree.forward(hand.open_pose)))

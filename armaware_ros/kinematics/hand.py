@@ -26,15 +26,22 @@ class HandModel:
         check_joints(self.open_pose, self.tree.dof, f"{config_file}: hand open_pose")
         self.sphere_file = (config_file.parent / config["spheres"]).resolve()
         self.spheres: SphereModel = load_sphere_model(self.sphere_file, self.tree.frame_names)
+        self._open_centres: dict[torch.dtype, torch.Tensor] = {}
 
     @property
     def dof(self) -> int:
         return self.tree.dof
 
     def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64) -> torch.Tensor:
-        """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None."""
+        """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None.
+
+        Batches go through the compiled FK: guidance calls this at every step for every
+        candidate, where the eager FK's per-operation overhead dominated."""
         if q_hand is None:
-            q_hand = self.open_pose
+            if dtype not in self._open_centres:
+                self._open_centres[dtype] = self.spheres.world_centres(self.tree.forward(self.open_pose.to(dtype)))
+            return self._open_centres[dtype].clone()
         q_hand = q_hand.to(dtype)
         check_joints(q_hand, self.dof, "hand joints")
-        return self.spheres.world_centres(self.tree.forward(q_hand))
+        fk = self.tree.compiled_forward(q_hand) if q_hand.dim() > 1 else self.tree.forward(q_hand)
+        return self.spheres.world_centres(fk)

@@ -9,12 +9,15 @@ Jacobians of the sphere model need.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from armaware_ros.kinematics.urdf import MOVABLE_JOINT_TYPES, Joint, Urdf
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -93,6 +96,7 @@ class KinematicTree:
                 ancestors[f, self._q[f]] = True
         self.ancestors = torch.tensor(ancestors)
         self._cache: dict[tuple, tuple] = {}
+        self._compiled = None  # compiled_forward: None (not yet), the compiled function, or False
 
     @property
     def dof(self) -> int:
@@ -143,6 +147,21 @@ class KinematicTree:
             Rs.append(R)
             ps.append(p)
         return FkResult(torch.stack(Rs, dim=-3), torch.stack(ps, dim=-2))
+
+    def compiled_forward(self, q: torch.Tensor) -> FkResult:
+        """`forward` through torch.compile: the same numbers with a fraction of the per-operation
+        overhead that dominates small batches (the hand's 21 frames for 40 candidates: 2.7 ->
+        0.8 ms). Compiles on first use (10-30 s here, cached on disk by torch); if compiling
+        fails, warns once and stays with `forward`."""
+        if self._compiled is None:
+            self._compiled = torch.compile(self.forward, dynamic=True)
+        if self._compiled is not False:
+            try:
+                return self._compiled(q)
+            except Exception as error:  # no C++ compiler, unsupported op
+                log.warning("compiling the forward kinematics failed (%s); using it uncompiled", error)
+                self._compiled = False
+        return self.forward(q)
 
     def joint_axes(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
         """World axis z (..., dof, 3) and a point o (..., dof, 3) on each joint axis."""
