@@ -25,14 +25,14 @@ if [[ "$PHASE" == baselines || "$PHASE" == all ]]; then
 fi
 if [[ "$PHASE" == guided || "$PHASE" == all ]]; then
   # Main tables (paper Tab. I-IV) on all objects; the baselines above come from the per-object files.
-  bench --arm ur5 --scene s1 --methods guided,rs
-  bench --arm ur5 --scene b --methods "guided,rs,guided[use_reach=false],guided[use_collision=false]"
-  bench --arm ur5 --scene r --methods "guided,rs,guided[use_collision=false],guided[use_joint=false]"
-  for s in s2 s3; do bench --arm ur5 --scene "$s" --methods guided,rs; done
+  for s in s1 s2 s3 b r; do bench --arm ur5 --scene "$s" --methods guided,rs; done
   for s in s1 s4; do bench --arm panda --scene "$s" --methods guided,rs; done
-  # Guided against PD and PSR (paper Tab. V) on the first 80 objects.
-  for s in s1 b r; do bench --arm ur5 --scene "$s" --objects 80 --methods guided,rs,pd,psr \
-    --out "docs/results/bench_ur5_${s}_pd_psr.json"; done
+  # Guided against PD and PSR (paper Tab. V) and the ablations, on the first 80 objects.
+  bench --arm ur5 --scene s1 --objects 80 --methods guided,rs,pd,psr --out docs/results/bench_ur5_s1_pd_psr.json
+  bench --arm ur5 --scene b --objects 80 --out docs/results/bench_ur5_b_ablation.json \
+    --methods "guided,rs,guided[use_reach=false],guided[use_collision=false],pd,psr"
+  bench --arm ur5 --scene r --objects 80 --out docs/results/bench_ur5_r_ablation.json \
+    --methods "guided,rs,guided[use_collision=false],guided[use_joint=false],pd,psr"
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   # Ablations and sweeps (paper Appendix A-B, A-C, IK count) on the first 40 objects.
