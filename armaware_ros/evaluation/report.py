@@ -118,6 +118,19 @@ def main(argv: list[str] | None = None) -> int:
         lines += case_section(path)
     if (RESULTS / "throughput.json").is_file():
         lines += throughput_section(RESULTS / "throughput.json")
+    previous = RESULTS / "previous"
+    if previous.is_dir():
+        lines += ["## Earlier figures, not rerun", "",
+                  f"From `{previous.relative_to(REPO_ROOT)}/`: runs made with earlier code, weights or defaults "
+                  "(each JSON names its command and model); kept for the record, not comparable to the tables above.",
+                  ""]
+        for path in sorted(previous.glob("ablation_*.json")):
+            lines += bench_section(path)
+        for path in sorted(previous.glob("sweep_*.json")):
+            if not path.stem.endswith("_bench"):
+                lines += sweep_section(path)
+        for path in sorted(previous.glob("case_study_*.json")):
+            lines += case_section(path)
     doc.write_text("\n".join(lines) + "\n")
     return 0
 
