@@ -11,7 +11,7 @@ cloud_points: 512
 camera_resolution: [320, 240]   # as in grasp_model.yaml, so the clouds come from the cache
 cloud_seed: 0
 samples_per_object: 24
-max_objects: 160          # the first 160 training objects with grasps: about 4000 checks, a few CPU minutes
+max_objects: 691          # every training object: about 16,600 checks, 12 min of wall time here
 val_fraction: 0.05
 seed: 0
 steps: 1500

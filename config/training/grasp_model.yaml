@@ -8,7 +8,7 @@ cloud_points: 512    # points per cloud = the encoder's input size
 camera_resolution: [320, 240]  # a quarter of the camera's pixels: 4x faster to render, same clouds after FPS
 val_fraction: 0.05   # training objects held out for validation losses (never the test split)
 seed: 0
-steps: 4000
+steps: 6000
 clouds_per_batch: 16
 grasps_per_cloud: 32       # successful grasps per cloud: diffusion + joint losses
 eval_grasps_per_cloud: 32  # half successes, half failures: evaluator loss
