@@ -103,19 +103,26 @@ def case_section(path: Path) -> list[str]:
 MARKER = "<!-- generated below: python -m armaware_ros.evaluation.report -->"
 
 
+def folder_sections(folder: Path) -> list[str]:
+    """Benchmark, sweep and case-study sections of every JSON in one folder."""
+    lines = []
+    for pattern in ("bench_*.json", "ablation_*.json", "calib_*.json"):
+        for path in sorted(folder.glob(pattern)):
+            lines += bench_section(path)
+    for path in sorted(folder.glob("sweep_*.json")):
+        if not path.stem.endswith("_bench"):
+            lines += sweep_section(path)
+    for path in sorted(folder.glob("case_study_*.json")):
+        lines += case_section(path)
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     doc = DOCS / "results.md"
     head = doc.read_text().split(MARKER)[0].rstrip() if doc.is_file() else "# Results"
     lines = [head, "", MARKER, "", "## Measured figures", "",
              "Generated from the JSON files under docs/results/ (each names the command that wrote it).", ""]
-    for pattern in ("bench_*.json", "ablation_*.json", "calib_*.json"):
-        for path in sorted(RESULTS.glob(pattern)):
-            lines += bench_section(path)
-    for path in sorted(RESULTS.glob("sweep_*.json")):
-        if not path.stem.endswith("_bench"):
-            lines += sweep_section(path)
-    for path in sorted(RESULTS.glob("case_study_*.json")):
-        lines += case_section(path)
+    lines += folder_sections(RESULTS)
     if (RESULTS / "throughput.json").is_file():
         lines += throughput_section(RESULTS / "throughput.json")
     previous = RESULTS / "previous"
@@ -124,13 +131,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"From `{previous.relative_to(REPO_ROOT)}/`: runs made with earlier code, weights or defaults "
                   "(each JSON names its command and model); kept for the record, not comparable to the tables above.",
                   ""]
-        for path in sorted(previous.glob("ablation_*.json")):
-            lines += bench_section(path)
-        for path in sorted(previous.glob("sweep_*.json")):
-            if not path.stem.endswith("_bench"):
-                lines += sweep_section(path)
-        for path in sorted(previous.glob("case_study_*.json")):
-            lines += case_section(path)
+        lines += folder_sections(previous)
     doc.write_text("\n".join(lines) + "\n")
     return 0
 
