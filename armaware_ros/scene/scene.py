@@ -84,7 +84,6 @@ class Scene:
             self._groups[kind] = group
         self._meshes = [i for i, o in enumerate(self.obstacles) if o.kind == "mesh"]
         self._stacked: dict = {}
-        self._primitive_fn = None
 
     def __len__(self) -> int:
         return len(self.obstacles)
@@ -93,8 +92,7 @@ class Scene:
         """This scene plus extra obstacles (e.g. a request's), as a new Scene."""
         if not extra:
             return self
-        scene = Scene(self.obstacles + list(extra), name=self.name, support=self.support)
-        return scene.compile_distance() if self._primitive_fn is not None else scene
+        return Scene(self.obstacles + list(extra), name=self.name, support=self.support)
 
     def _transform(self, p: torch.Tensor) -> torch.Tensor:
         """Points (N, 3) in the frames of all primitive obstacles at once: (N, M, 3).
@@ -125,22 +123,6 @@ class Scene:
             g = torch.einsum("mij,nmj->nmi", group.R.to(local), g)
         return d, g
 
-    def _primitive_distances(self, points: torch.Tensor) -> torch.Tensor:
-        """(N, M_primitive) distances to every primitive obstacle, in group order."""
-        local = self._transform(points)
-        ds, start = [], 0
-        for kind, group in self._groups.items():
-            m = len(group.ids)
-            ds.append(self._eval_group(kind, group, local[:, start:start + m], False)[0])
-            start += m
-        return torch.cat(ds, dim=1) if len(ds) > 1 else ds[0]
-
-    def compile_distance(self) -> Scene:
-        """Fuse the primitive distance kernels with torch.compile (about 3x faster queries on the
-        CPU, after some 30 s of compilation on first use). Gradients stay in eager mode."""
-        self._primitive_fn = torch.compile(self._primitive_distances, dynamic=True)
-        return self
-
     def query(self, points: torch.Tensor, grad: bool = True) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         """points (N, 3) -> distance (N,), gradient (N, 3) or None, closest obstacle index (N,)."""
         if points.dim() != 2 or points.shape[-1] != 3:
@@ -149,10 +131,7 @@ class Scene:
             inf = torch.full(points.shape[:1], float("inf"), dtype=points.dtype, device=points.device)
             return inf, (torch.zeros_like(points) if grad else None), torch.full_like(inf, -1, dtype=torch.long)
         ds, gs, idx = [], [], []
-        if self._groups and not grad and self._primitive_fn is not None and not points.requires_grad:
-            ds.append(self._primitive_fn(points))
-            idx.extend(i for group in self._groups.values() for i in group.ids)
-        elif self._groups:
+        if self._groups:
             local = self._transform(points)
             start = 0
             for kind, group in self._groups.items():
