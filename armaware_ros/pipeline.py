@@ -52,12 +52,9 @@ class GraspPipeline:
             centre = support.pose[:3, 3] + np.array([0.0, 0.0, support.size[2] / 2 + 0.05])
         else:
             centre = np.array([0.5, 0.0, 0.05 + (support.pose[2, 3] if support is not None else 0.0)])
-        rng = np.random.default_rng(0)
-        half = np.array([0.03, 0.03, 0.05])
-        points = rng.uniform(-half, half, (512, 3))
-        face = rng.integers(0, 3, 512)  # put each point on one face of the box
-        points[np.arange(512), face] = rng.choice([-1.0, 1.0], 512) * half[face]
-        self.generate(GraspRequest(points_base=points + centre, num_grasps=1, num_candidates=num_candidates))
+        from armaware_ros.evaluation.synthetic_model import box_cloud
+
+        self.generate(GraspRequest(points_base=box_cloud(centre), num_grasps=1, num_candidates=num_candidates))
         return time.perf_counter() - start
 
     @property
