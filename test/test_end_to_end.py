@@ -142,15 +142,24 @@ def test_server_survives_a_fake_hardware_restart(cell):
         cell.joints = None
         assert cell.spin_until(lambda: cell.joints is not None and np.abs(cell.arm_positions() - moved).max() < 0.02,
                                120.0), (cell.logs / "hw2.log").read_text()
-        cell.spin_until(lambda: False, 1.0)
-        latest = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9)
-        assert latest.success or latest.grasps, latest.message
-        now = cell.arm_positions()
         # joint_distance is reported against the reference the server used: the restarted
         # hardware's joints, not the ones it had before the restart.
-        for g in latest.grasps:
-            q = np.array(g.arm.position)
-            to_new = abs(g.joint_distance - 0.5 * float(np.sum((q - now) ** 2)))
-            to_old = abs(g.joint_distance - 0.5 * float(np.sum((q - np.array(START)) ** 2)))
+        def distances(response, now):
+            for g in response.grasps:
+                q = np.array(g.arm.position)
+                yield (abs(g.joint_distance - 0.5 * float(np.sum((q - now) ** 2))),
+                       abs(g.joint_distance - 0.5 * float(np.sum((q - np.array(START)) ** 2))))
+
+        # The server discovers the new hardware process on its own; that took over a second
+        # once in a fresh-clone run, so ask again (for up to 30 s) before judging.
+        deadline = time.monotonic() + 30.0
+        while True:
+            cell.spin_until(lambda: False, 1.0)
+            latest = cell.client.generate(cloud, num_grasps=3, num_candidates=8, use_joint_proximity=True, seed=9)
+            assert latest.success or latest.grasps, latest.message
+            now = cell.arm_positions()
+            if all(new < 0.05 and new < old for new, old in distances(latest, now)) or time.monotonic() > deadline:
+                break
+        for to_new, to_old in distances(latest, now):
             assert to_new < 0.05 and to_new < to_old, "the server did not pick up the restarted hardware's joints"
         assert cell.server.poll() is None
