@@ -35,16 +35,18 @@ if [[ "$PHASE" == guided || "$PHASE" == all ]]; then
     --methods "guided,rs,guided[use_collision=false],guided[use_joint=false],pd,psr"
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
-  # Ablations and sweeps (paper Appendix A-B, A-C, IK count) on the first 40 objects.
-  S=(--objects 40)
-  X=()
-  [[ -n "${WEIGHTS:-}" ]] && X=(--extra --weights "$WEIGHTS")
-  bench --arm ur5 --scene s1 --objects 40 --methods "guided,guided[nullspace_projection=true],guided[gradient_at=xt]" \
-    --tag ablation --out docs/results/ablation_ur5_s1.json
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 "${S[@]}" "${X[@]}"
-  $PY.sweep --arm ur5 --scene s1 --param kappa --values 10,50,100,500 "${S[@]}" --no-rs "${X[@]}"
-  $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 "${S[@]}" --no-rs "${X[@]}"
-  $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,1,10,100 "${S[@]}" --no-rs "${X[@]}"
+  # Ablations and the IK-count sweep on the first 40 objects, the other sweeps (paper Appendix
+  # A-B, A-C) on the first 20, the lambda_c x eta_lambda heat map and T_N on the first 12.
+  X=(--extra --dataset data/benchmark_objects --workers "${WORKERS:-2}" "${W[@]}")
+  bench --arm ur5 --scene s1 --objects 40 --tag ablation --out docs/results/ablation_ur5_s1.json \
+    --methods "guided,guided[nullspace_projection=true],guided[gradient_at=xt],guided[hand_spheres=false]"
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param kappa --values 20,50,100,500 --objects 20 --no-rs "${X[@]}"
+  $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 --objects 20 --no-rs "${X[@]}"
+  $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,1,10,100 --objects 20 --no-rs "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param lambda_c_init --values 3,30,300 --param2 eta_lambda --values2 0,300,3000 \
+    --objects 12 --no-rs "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param num_inference_steps --values 5,10,15,20 --objects 12 --no-rs "${X[@]}"
   $PY.case_study --arm ur5 "${W[@]}"
   $PY.throughput --arms ur5,panda --scene s1 "${W[@]}"
   $PY.report
