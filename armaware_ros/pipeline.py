@@ -41,11 +41,13 @@ class GraspPipeline:
         return cls(load_grasp_model(weights or None), load_arm(arm), load_scene(scene),
                    load_sampler_options(sampler_config or None))
 
-    def warm_up(self, num_candidates: int = 40) -> float:
-        """One generation on a synthetic 6 x 6 x 10 cm box standing on the scene's support (or
-        0.5 m in front of the arm), so that the first real request does not pay for compiling
-        the clearance kernels for this scene (armaware_ros.constraints.fused_clearance).
-        Returns the seconds it took."""
+    def warm_up(self, num_candidates: int = 40, **generate_options) -> float:
+        """Generations on a synthetic 6 x 6 x 10 cm box standing on the scene's support (or
+        0.5 m in front of the arm), with and without joint proximity, so that the first real
+        request does not pay for compiling the kernels for this scene (the clearance kernel of
+        armaware_ros.constraints.fused_clearance; with compile_constraints, the whole constraint
+        evaluation, one graph per variant). generate_options: as for `generate`, the settings
+        the real requests will use. Returns the seconds it took."""
         start = time.perf_counter()
         support = next((o for o in self._file_scene.obstacles if o.id == self._file_scene.support), None)
         if support is not None and support.kind == "box":
@@ -54,7 +56,9 @@ class GraspPipeline:
             centre = np.array([0.5, 0.0, 0.05 + (support.pose[2, 3] if support is not None else 0.0)])
         from armaware_ros.evaluation.synthetic_model import box_cloud
 
-        self.generate(GraspRequest(points_base=box_cloud(centre), num_grasps=1, num_candidates=num_candidates))
+        for joint_proximity in (False, True):
+            self.generate(GraspRequest(points_base=box_cloud(centre), num_grasps=1, num_candidates=num_candidates,
+                                       use_joint_proximity=joint_proximity), **generate_options)
         return time.perf_counter() - start
 
     @property
@@ -67,7 +71,10 @@ class GraspPipeline:
         return ArmAwareSampler(self.model, self.arm, scene, self.options)
 
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
-                 lambda_s: float = -1.0) -> RankedGrasps:
+                 lambda_s: float = -1.0, guidance_iterations: int = -1,
+                 compile_constraints: bool | None = None) -> RankedGrasps:
+        """Ranked grasps for one request. lambda_c, lambda_s < 0 and guidance_iterations < 1
+        (and compile_constraints None) keep the sampler options' values."""
         overrides: dict = {"use_joint": bool(request.use_joint_proximity)}
         if steps:
             overrides["num_inference_steps"] = int(steps)
@@ -75,6 +82,10 @@ class GraspPipeline:
             overrides["lambda_c_init"] = float(lambda_c)
         if lambda_s >= 0:
             overrides["lambda_s"] = float(lambda_s)
+        if guidance_iterations >= 1:
+            overrides["guidance_iterations"] = int(guidance_iterations)
+        if compile_constraints is not None:
+            overrides["compile_constraints"] = bool(compile_constraints)
         q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
         sampler = self._sampler_for(self.scene.compose(request.extra_obstacles))
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,

@@ -1,6 +1,8 @@
 """Service latency of grasp_server: request to response for 40 candidates, guidance on.
 
     .venv/bin/python bench/bench_service.py --requests 100
+    .venv/bin/python bench/bench_service.py --requests 60 --param guidance_iterations:=1 \
+        --out docs/results/service_latency_1_iteration.json
 
 Starts grasp_server as its own process (loopback DDS), sends the fake depth camera's cloud
 of a box in S1, and writes docs/results/service_latency.json.
@@ -36,17 +38,21 @@ def main() -> int:
     parser.add_argument("--candidates", type=int, default=40)
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--scene", default="s1_corridor")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
+                        help="a grasp_server parameter (repeatable), e.g. guidance_iterations:=1")
     parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "service_latency.json"))
     args = parser.parse_args()
 
     _, placed = build_fake_robot("ur5", args.scene, "primitive:box:0.05,0.06,0.12", xy=(0.6, 0.0))
     cloud = ObjectCamera(placed.mesh_table, placed.table_to_base).capture()
     server = subprocess.Popen([sys.executable, "-m", "armaware_ros.nodes.grasp_server", "--ros-args", "-p",
-                               f"scene:={args.scene}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               f"scene:={args.scene}",
+                               *[a for p in args.param for a in ("-p", p)]],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init()
     client = GraspClient()
     try:
-        if not client.wait_until_ready(120.0):
+        if not client.wait_until_ready(400.0):  # the warm-up compiles the constraint evaluation
             raise SystemExit("grasp_server did not come up")
         for i in range(args.warmup):
             client.generate(cloud, num_grasps=10, num_candidates=args.candidates, seed=i + 1)
@@ -70,6 +76,7 @@ def main() -> int:
         "command": "python bench/bench_service.py " + " ".join(sys.argv[1:]),
         "candidates": args.candidates,
         "requests": args.requests,
+        "server_parameters": ["config/grasp_server.yaml", *args.param],
         "p50_ms": round(float(np.percentile(ms, 50)), 1),
         "p99_ms": round(float(np.percentile(ms, 99)), 1),
         "server_p50_ms": round(float(np.percentile(np.array(server_s) * 1e3, 50)), 1),

@@ -18,6 +18,9 @@ grasp_server:
     max_cloud_points: 1000000
     lambda_c: -1.0               # < 0: take lambda_c from the sampler config
     lambda_s: -1.0               # < 0: take lambda_s from the sampler config
+    guidance_iterations: -1      # < 1: take guidance_iterations from the sampler config
+    compile_constraints: false   # true: torch.compile the constraint evaluation (2-3x faster at 40 candidates;
+                                 #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     regrasp_on_cloud: false
     markers_max: 10
     warm_up: true                # one generation before the service is offered (compiles kernels)

@@ -28,7 +28,7 @@ guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated 
 guided_steps: null             # guide only the first N denoising steps (null: all)
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
-alpha: 0.5                     # f_c = alpha f_reach + (1 - alpha) f_colli
+alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)
 kappa: 100.0                   # softplus sharpness of f_colli (1/m)
 lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given)
 lambda_q: 0.05                 # damping of the pseudo-inverse (J^T J + lambda_q^2 I)^-1 J^T
@@ -37,6 +37,12 @@ use_reach: true                # the "w/o" ablations switch one constraint off
 use_collision: true
 use_joint: true
 hand_spheres: true             # the hand's spheres (at x, with predicted joints) join the collision term
+# torch.compile the whole constraint evaluation (IK set, FK, clearance, costs, gradient) as one
+# graph. Pays for small batches, where the ~600 eager kernels' fixed cost dominates: 40 poses
+# 2-3x faster (the service); 1000 poses: no gain. Compiles 30-90 s per variant on first use in a
+# process (with / without q_cur, with / without gradient) and once more at the first new batch
+# size, so it is off by default (grasp_server parameter compile_constraints).
+compile_constraints: false
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
 reach_tol_rad: 0.02

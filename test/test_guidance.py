@@ -95,6 +95,27 @@ def test_closed_form_gradient_matches_finite_differences(ur5):
     assert float(rel.median()) < 2e-4, rel
 
 
+def test_compiled_evaluation_matches_the_eager_one(ur5):
+    """SamplerOptions.compile_constraints: the torch.compile'd evaluation gives the same q*, g
+    and gradient (float64 throughout, the clearance kernel in float32 either way)."""
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    gen = torch.Generator().manual_seed(5)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.3 * torch.randn(
+        16, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    x[:, :3, 3] += 0.3 * torch.rand(16, 3, generator=gen, dtype=torch.float64)  # some out of reach
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((16,), 30.0, dtype=torch.float64))
+    eager = c.evaluate(x, w, q_cur=q_cur)
+    compiled = c.evaluate_compiled(x, w, q_cur=q_cur)
+    assert c._compiled not in (None, False), "the compiled path fell back to eager evaluation"
+    torch.testing.assert_close(compiled.branch, eager.branch)
+    # the float32 clearance kernel may round differently inside the larger compiled graph
+    torch.testing.assert_close(compiled.f, eager.f, rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(compiled.grad_twist, eager.grad_twist, rtol=1e-4, atol=1e-5)
+    assert eager.clearance.lt(0).any()  # the collision branch of the gradient is exercised
+
+
 def test_reach_gradient_points_back_into_the_workspace(ur5):
     c = ArmConstraints(ur5, load_scene("b_boundary"), hand_spheres=False)
     x = ur5.wrist_pose(ur5.home.expand(4, 6).clone())

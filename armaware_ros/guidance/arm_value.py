@@ -29,6 +29,8 @@ IK, sphere and scene models of armaware_ros.kinematics / armaware_ros.scene.
 
 from __future__ import annotations
 
+import logging
+import threading
 from dataclasses import dataclass
 
 import torch
@@ -39,6 +41,8 @@ from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.scene import Scene
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -115,6 +119,26 @@ class ArmConstraints:
         self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
+        self._compiled = None
+        self._compiled_lock = threading.Lock()
+
+    def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, **kwargs) -> ArmValue:
+        """`evaluate` through torch.compile (one graph after the input checks, per combination
+        of options): the same values, 2-3x faster for tens of poses, no faster for 1000
+        (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
+        more for the first new batch size, after which the batch dimension is symbolic.
+        Calls are serialized: dynamo's compilation is not thread-safe, and the service serves
+        requests from several threads. Falls back to `evaluate`, with a warning, if compiling fails."""
+        with self._compiled_lock:
+            if self._compiled is None:
+                self._compiled = torch.compile(self.evaluate)
+            if self._compiled is not False:
+                try:
+                    return self._compiled(x, weights, **kwargs)
+                except Exception as error:  # no C++ compiler, an op inductor cannot lower
+                    log.warning("compiling the constraint evaluation failed (%s); evaluating eagerly", error)
+                    self._compiled = False
+        return self.evaluate(x, weights, **kwargs)
 
     @property
     def dof(self) -> int:

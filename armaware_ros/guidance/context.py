@@ -125,8 +125,9 @@ class SamplingContext:
         X = self.poses(v)
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
+        run = self.constraints.evaluate_compiled if self.options.compile_constraints else self.constraints.evaluate
         with self.timer("constraints"):
-            value = self.constraints.evaluate(
+            value = run(
                 X,
                 self.weights(lambda_c, all_on),
                 q_cur=self.q_cur,

@@ -44,7 +44,7 @@ class SamplerOptions:
     apply_at: str = "x0"
     lambda_c_init: float = 30.0
     eta_lambda: float = 300.0
-    alpha: float = 0.5
+    alpha: float = 0.7
     kappa: float = 100.0
     lambda_s: float = 1.0
     lambda_q: float = 0.05
@@ -53,6 +53,7 @@ class SamplerOptions:
     use_collision: bool = True
     use_joint: bool = True
     hand_spheres: bool = True
+    compile_constraints: bool = False
     reach_tol_m: float = 0.005
     reach_tol_rad: float = 0.02
     pd_joint_samples: int = 8

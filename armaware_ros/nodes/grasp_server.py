@@ -74,6 +74,9 @@ PARAMETERS = {
     "max_cloud_points": (1_000_000, _int("largest cloud accepted, in points", 32, 50_000_000)),
     "lambda_c": (-1.0, _float("initial constraint weight lambda_c; < 0: sampler.yaml's", -1.0, 1e6)),
     "lambda_s": (-1.0, _float("joint-proximity weight lambda_s; < 0: sampler.yaml's", -1.0, 1e6)),
+    "guidance_iterations": (-1, _int("guidance steps per denoising step; < 1: sampler.yaml's", -1, 100)),
+    "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
+                                         "candidates; compiled during the warm-up (minutes)")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
     "warm_up": (True, _flag("run one generation before offering the service (compiles the clearance kernels)")),
@@ -95,7 +98,7 @@ class GraspServer(Node):
         self.pipeline = pipeline
         if self._p("warm_up"):
             self.get_logger().info("warming up (first generation compiles the clearance kernels) ...")
-            self.get_logger().info(f"warm-up took {pipeline.warm_up():.1f} s")
+            self.get_logger().info(f"warm-up took {pipeline.warm_up(**self._generate_options()):.1f} s")
         self._lock = threading.Lock()
         self._latest_cloud: PointCloud2 | None = None
         self._latest_joints: JointState | None = None
@@ -121,6 +124,12 @@ class GraspServer(Node):
 
     def _p(self, name: str):
         return self.get_parameter(name).value
+
+    def _generate_options(self) -> dict:
+        """The sampling settings of this node's parameters, for GraspPipeline.generate."""
+        return {"steps": int(self._p("ddim_steps")), "lambda_c": self._p("lambda_c"), "lambda_s": self._p("lambda_s"),
+                "guidance_iterations": int(self._p("guidance_iterations")),
+                "compile_constraints": bool(self._p("compile_constraints"))}
 
     def _validate_parameters(self, params) -> SetParametersResult:
         for p in params:
@@ -209,8 +218,7 @@ class GraspServer(Node):
         result = None
         try:
             request = self._build_request(msg)
-            result = self.pipeline.generate(request, steps=int(self._p("ddim_steps")),
-                                            lambda_c=self._p("lambda_c"), lambda_s=self._p("lambda_s"))
+            result = self.pipeline.generate(request, **self._generate_options())
             response.grasps = to_grasp_msgs(result, stamp=self.get_clock().now().to_msg())
             response.candidates = int(result.candidates)
             response.feasible = int(result.num_feasible)
