@@ -49,7 +49,7 @@ def main() -> int:
                                f"scene:={args.scene}",
                                *[a for p in args.param for a in ("-p", p)]],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    rclpy.init()
+    rclpy.init(args=[])  # this script's own --param NAME:=VALUE arguments are not remap rules
     client = GraspClient()
     try:
         if not client.wait_until_ready(400.0):  # the warm-up compiles the constraint evaluation
