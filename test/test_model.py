@@ -95,6 +95,20 @@ def test_normalizer_round_trip_and_gradient_rule():
 
 
 # ---- shipped weights and sampling ------------------------------------------------------
+def test_single_cloud_farthest_points_match_the_batched_loop():
+    """One cloud takes the numpy loop, a batch the torch loop: the same indices, ties included."""
+    from armaware_ros.model.encoder import farthest_point_sample
+
+    gen = torch.Generator().manual_seed(4)
+    clouds = [torch.randn(2048, 3, generator=gen) * 0.1, torch.round(torch.rand(900, 3, generator=gen) * 20) / 100]
+    for cloud in clouds:
+        for count in (512, 32):
+            batched = farthest_point_sample(torch.stack([cloud, cloud.flip(0)]), count)[0]
+            single = farthest_point_sample(cloud[None], count)[0]
+            assert torch.equal(single, batched)
+            assert len(set(single.tolist())) == count
+
+
 def test_shipped_weights_give_finite_poses_with_rotations(sampler):
     meta = sampler.model.metadata
     assert meta["hand"] == "allegro_right" and meta["training_command"] and meta["dataset_version"]

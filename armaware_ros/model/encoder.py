@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -27,6 +28,11 @@ def farthest_point_sample(points: torch.Tensor, count: int) -> torch.Tensor:
         raise ValueError(f"cannot pick {count} farthest points out of {N}")
     centroid = points.mean(dim=1, keepdim=True)
     farthest = ((points - centroid) ** 2).sum(-1).argmax(dim=1)
+    if B == 1 and points.device.type == "cpu" and not points.requires_grad:
+        # One cloud (inference): the same loop in numpy, whose per-call cost is a fraction of
+        # torch's; 2048 -> 512 points takes 49 ms in torch on this CPU. Same arithmetic, same
+        # first-maximum tie rule, so the same indices (test_model checks this).
+        return torch.from_numpy(_farthest_point_loop(points[0].numpy(), int(farthest[0]), count))[None]
     idx = torch.empty(B, count, dtype=torch.long, device=points.device)
     min_d2 = torch.full((B, N), float("inf"), dtype=points.dtype, device=points.device)
     rows = torch.arange(B, device=points.device)
@@ -35,6 +41,27 @@ def farthest_point_sample(points: torch.Tensor, count: int) -> torch.Tensor:
         d2 = ((points - points[rows, farthest].unsqueeze(1)) ** 2).sum(-1)
         min_d2 = torch.minimum(min_d2, d2)
         farthest = min_d2.argmax(dim=1)
+    return idx
+
+
+def _farthest_point_loop(points: np.ndarray, first: int, count: int) -> np.ndarray:
+    x, y, z = (np.ascontiguousarray(points[:, k]) for k in range(3))
+    idx = np.empty(count, dtype=np.int64)
+    min_d2 = np.full(points.shape[0], np.inf, dtype=points.dtype)
+    dx, dy, dz = np.empty_like(x), np.empty_like(y), np.empty_like(z)
+    farthest = first
+    for i in range(count):
+        idx[i] = farthest
+        np.subtract(x, x[farthest], out=dx)
+        np.subtract(y, y[farthest], out=dy)
+        np.subtract(z, z[farthest], out=dz)
+        dx *= dx
+        dy *= dy
+        dz *= dz
+        dx += dy
+        dx += dz  # (dx^2 + dy^2) + dz^2: torch's order of the sum over the last axis
+        np.minimum(min_d2, dx, out=min_d2)
+        farthest = int(min_d2.argmax())
     return idx
 
 
