@@ -23,4 +23,4 @@ grasp_server:
                                  #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     regrasp_on_cloud: false
     markers_max: 10
-    warm_up: true                # one generation before the service is offered (compiles kernels)
+    warm_up: true                # generations (with and without joint proximity) before the service is offered (compiles kernels)

@@ -79,7 +79,7 @@ PARAMETERS = {
                                          "candidates; compiled during the warm-up (minutes)")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
-    "warm_up": (True, _flag("run one generation before offering the service (compiles the clearance kernels)")),
+    "warm_up": (True, _flag("generate with and without joint proximity before serving (compiles kernels)")),
 }
 
 
