@@ -43,6 +43,10 @@ hand_spheres: true             # the hand's spheres (at x, with predicted joints
 # process (with / without q_cur, with / without gradient) and once more at the first new batch
 # size, so it is off by default (grasp_server parameter compile_constraints).
 compile_constraints: false
+# Fit every finished grasp to the observed cloud before it is judged (armaware_ros.model.cloud_fit,
+# the same for every method): back the hand off until clear, close the fingers to first contact.
+# Unguided, 77 test objects x 40: GSR 41.3 % without, see docs/model.md for the figure with it.
+fit_to_cloud: true
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
 reach_tol_rad: 0.02

@@ -155,7 +155,16 @@ def test_guided_sampler_building_blocks(sampler):
         assert step.pred_original_sample.shape == (10, 9) and 0 < step.beta_t < 1
         x = step.prev_sample
     out = sampler.finish(cond, x)
-    assert torch.allclose(out.wrist_poses, cond.normalizer.to_matrix(x), atol=1e-6)
+    # finish fits the hands to the cloud: each pose moved only back along its palm normal
+    assert torch.allclose(out.pose_vectors, cond.normalizer.to_vector(out.wrist_poses), atol=1e-5)
+    raw = cond.normalizer.to_matrix(x)
+    assert torch.allclose(out.wrist_poses[:, :3, :3], raw[:, :3, :3], atol=1e-5)
+    moved = out.wrist_poses[:, :3, 3] - raw[:, :3, 3]
+    back = -raw[:, :3, 0]  # palm normal = +x of palm_link
+    assert torch.allclose(moved, (moved * back).sum(-1, keepdim=True) * back, atol=1e-5)
+    assert ((moved * back).sum(-1) >= -1e-6).all()
+    unfitted = GraspSampler(sampler.model, fit_to_cloud=False).finish(cond, x)
+    assert torch.allclose(unfitted.wrist_poses, raw, atol=1e-6)
     ranked = out.ranked()
     assert (ranked.scores[:-1] >= ranked.scores[1:]).all()
 

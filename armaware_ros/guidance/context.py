@@ -177,6 +177,11 @@ class SamplingContext:
         o = self.options
         x0 = x0.detach()
         joints = self.hand_joints(x0)
+        if o.fit_to_cloud and self.sampler.cloud_fit is not None:
+            with self.timer("cloud_fit"):
+                fitted = self.sampler.cloud_fit.fit(self.poses(x0), joints, self.cond.points)
+                x0 = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
+                joints = fitted.joints
         with self.timer("evaluator"), torch.inference_mode():
             scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
         lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)

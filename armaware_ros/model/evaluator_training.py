@@ -124,7 +124,7 @@ def train_evaluator(cfg: EvaluatorTrainConfig, command: str | None = None, progr
     fit_idx, val_idx = split_objects(ids, cfg.val_fraction)
     res = tuple(cfg.camera_resolution) if cfg.camera_resolution else None
     clouds = render_clouds(manifest, ids, cfg.views, cfg.cloud_points, cfg.cloud_seed, res, progress=progress)
-    sampler = GraspSampler(model)
+    sampler = GraspSampler(model, fit_to_cloud=False)  # the shipped evaluator saw the networks' raw samples
     t0 = time.perf_counter()
     samples = label_samples(cfg, sampler, manifest, clouds, ids, progress)
     sample_time = time.perf_counter() - t0

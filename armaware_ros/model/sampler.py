@@ -14,8 +14,12 @@ cloud centroid and training augments yaw); only "z is up" matters.
 The pieces are public so the arm-aware guided sampler can run its own loop:
 `prepare` (validate, resample, encode once), `initial_noise`, `predict_noise` /
 `denoise_step` (one DDIM step, returning x0_hat, abar_t, beta_t), and `finish` (joints,
-scores, conversion to 4x4 poses). `cond.normalizer` converts between normalized vectors
-and model-frame poses (see normalization.py).
+the fit to the cloud, scores, conversion to 4x4 poses). `cond.normalizer` converts between
+normalized vectors and model-frame poses (see normalization.py).
+
+`finish` fits every grasp to the observed cloud (armaware_ros.model.cloud_fit: back the
+hand off until clear, close the fingers to first contact) before scoring it;
+`GraspSampler(fit_to_cloud=False)` returns the networks' output as it is.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from typing import Literal
 import numpy as np
 import torch
 
+from armaware_ros.model.cloud_fit import CloudFitOptions, HandCloudFit
 from armaware_ros.model.encoder import farthest_point_sample
 from armaware_ros.model.grasp_model import GraspModel
 from armaware_ros.model.normalization import PoseNormalizer
@@ -121,9 +126,14 @@ def resample_cloud(points: torch.Tensor, count: int) -> torch.Tensor:
 class GraspSampler:
     """Unguided DDIM sampling of grasps from the arm-agnostic model."""
 
-    def __init__(self, model: GraspModel | None = None, num_inference_steps: int | None = None):
+    def __init__(self, model: GraspModel | None = None, num_inference_steps: int | None = None,
+                 fit_to_cloud: bool | CloudFitOptions = True):
         self.model = (model if model is not None else load_grasp_model()).eval()
         self.scheduler = self.model.make_scheduler(num_inference_steps)
+        self.cloud_fit: HandCloudFit | None = None
+        if fit_to_cloud is not False:
+            options = fit_to_cloud if isinstance(fit_to_cloud, CloudFitOptions) else None
+            self.cloud_fit = HandCloudFit(self.model.config.hand, options)
 
     @property
     def timesteps(self) -> list[int]:
@@ -155,10 +165,14 @@ class GraspSampler:
     def finish(
         self, cond: CloudConditioning, x0: torch.Tensor, frame: Literal["model", "cloud"] = "model"
     ) -> GraspSamples:
-        """Joints, scores and 4x4 poses for clean normalized vectors (B, 9)."""
+        """Joints, the fit to the cloud, scores and 4x4 poses for clean normalized vectors (B, 9)."""
         joints = self.model.joint_regressor.predict(x0, cond.feature)
-        scores = self.model.evaluator.probability(x0, joints, cond.feature)
         poses = cond.normalizer.to_matrix(x0)
+        if self.cloud_fit is not None:
+            fitted = self.cloud_fit.fit(poses, joints, cond.points)
+            poses, joints = fitted.wrist_poses, fitted.joints
+            x0 = cond.normalizer.to_vector(poses)
+        scores = self.model.evaluator.probability(x0, joints, cond.feature)
         if frame == "cloud":
             poses = torch.linalg.inv(cond.cloud_to_model) @ poses
         elif frame != "model":

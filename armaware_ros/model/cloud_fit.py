@@ -1,0 +1,217 @@
+"""Fitting sampled hands to the observed cloud: back off until clear, close the fingers to first contact.
+
+The grasp execution check rejects a hand that starts inside the object by more than 3 mm
+and is very sensitive to the target joints (docs/model.md). The dataset's targets are
+first-contact joints: synthesis backs the open hand off along the approach until it is
+clear, then closes every finger until it first touches (armaware_ros.data.grasp_sampler).
+The joint regressor sees only the cloud's global feature and cannot place fingers to the
+millimetre. This step repeats synthesis' procedure for each sampled grasp, with the
+observed cloud standing in for the object: the hand's exact collision primitives (URDF
+boxes and spheres) are tested against the cloud points. It is arm-agnostic and needs no
+training; points the camera did not see cannot stop a finger, so a finger that touches
+nothing visible closes no further than the regressor's target.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from armaware_ros.kinematics.tree import KinematicTree
+from armaware_ros.kinematics.urdf import load_urdf
+from armaware_ros.sim.hand_model import HandConfig, load_hand_config
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class CloudFitOptions:
+    opening: float = 0.4  # rad: closing joints start this far open from the predicted targets
+    close_step: float = 0.08  # rad per closing step, as synthesis (0.04, 0.06: the same GSR on validation)
+    backoff_step: float = 0.005  # m along the approach
+    backoff_steps: int = 10
+    penetration_tolerance: float = 0.001  # m: deepest cloud point allowed inside the opened hand
+    max_extra_closing: float = 0.2  # rad a finger touching nothing may close beyond the prediction
+    support_from_cloud: bool = True  # the object stands on a plane below the lowest cloud point (z-up frame)
+    support_margin: float = 0.01  # m the plane lies below the lowest point (a camera rarely sees the foot)
+    chunk: int = 1024  # candidates per primitive test (the eager fallback holds (chunk, S, P) tensors)
+
+
+@dataclass
+class CloudFitResult:
+    wrist_poses: torch.Tensor  # (B, 4, 4)
+    joints: torch.Tensor  # (B, dof)
+    backoff_m: torch.Tensor  # (B,) how far each hand moved back along its approach
+    fitted: torch.Tensor  # (B,) bool: False where no backoff cleared the cloud (pose and joints kept)
+    touching: torch.Tensor  # (B, fingers) bool: finger stopped on a cloud point
+
+
+def primitive_depth(M, half, radius, px, py, pz):
+    """M (B, S, 4, 3) cloud -> primitive frames, half (S, 3) box half extents (0 for a sphere),
+    radius (S,) (0 for a box), points px, py, pz (P,) -> (B, S) max over points of the depth
+    inside the primitive (negative outside). Elementwise, so torch.compile fuses it into one loop."""
+    m = M.unsqueeze(-1)  # (B, S, 4, 3, 1)
+    x = px * m[..., 0, 0, :] + py * m[..., 1, 0, :] + pz * m[..., 2, 0, :] + m[..., 3, 0, :]
+    y = px * m[..., 0, 1, :] + py * m[..., 1, 1, :] + pz * m[..., 2, 1, :] + m[..., 3, 1, :]
+    z = px * m[..., 0, 2, :] + py * m[..., 1, 2, :] + pz * m[..., 2, 2, :] + m[..., 3, 2, :]
+    ex = x.abs() - half[:, 0, None]
+    ey = y.abs() - half[:, 1, None]
+    ez = z.abs() - half[:, 2, None]
+    outside = (ex.clamp(min=0) ** 2 + ey.clamp(min=0) ** 2 + ez.clamp(min=0) ** 2).sqrt()
+    inside = -torch.maximum(torch.maximum(ex, ey), ez)
+    depth = torch.where(outside > 0, -outside, inside) + radius[:, None]
+    return depth.amax(dim=-1)
+
+
+_compiled_depth = None
+
+
+class HandCloudFit:
+    """Batched fit of (wrist pose, target joints) to a point cloud, for one hand."""
+
+    def __init__(self, hand: str | HandConfig = "allegro_right", options: CloudFitOptions | None = None,
+                 compile: bool = True):
+        self.config = hand if isinstance(hand, HandConfig) else load_hand_config(hand)
+        self.options = options or CloudFitOptions()
+        urdf = load_urdf(self.config.urdf)
+        self.tree = KinematicTree(urdf, self.config.base_link, urdf.subtree(self.config.base_link),
+                                  self.config.joints)
+        finger_names = list(self.config.fingers)
+        joint_finger = {j: k for k, f in enumerate(finger_names) for j in self.config.fingers[f]}
+        frames, R, t, half, radius, finger = [], [], [], [], [], []
+        for link, shapes in urdf.collisions.items():
+            if link not in self.tree.frame_names:
+                continue
+            owner, cursor = -1, link
+            while (joint := urdf.parent_joint(cursor)) is not None and cursor != self.config.base_link:
+                owner = joint_finger.get(joint.name, owner)
+                cursor = joint.parent
+            for s in shapes:
+                if s.kind not in ("box", "sphere"):
+                    raise ValueError(f"{self.config.urdf}: link '{link}' has a {s.kind} collision; "
+                                     "the cloud fit supports boxes and spheres")
+                frames.append(self.tree.frame_index(link))
+                R.append(s.origin[:3, :3])
+                t.append(s.origin[:3, 3])
+                half.append(np.asarray(s.size) / 2 if s.kind == "box" else np.zeros(3))
+                radius.append(s.size[0] if s.kind == "sphere" else -1.0)
+                finger.append(owner)
+        self._frame = torch.tensor(frames)
+        self._R = torch.tensor(np.stack(R))
+        self._t = torch.tensor(np.stack(t))
+        self._half = torch.tensor(np.stack(half))
+        self._radius = torch.tensor(radius)
+        self._is_sphere = self._radius > 0
+        finger_t = torch.tensor(finger)
+        self.finger_names = finger_names
+        self._shape_finger = torch.stack([finger_t == k for k in range(len(finger_names))])  # (F, S)
+        self._joint_finger = torch.zeros(len(finger_names), self.config.dof, dtype=torch.bool)
+        for j, name in enumerate(self.config.joints):
+            if name in joint_finger:
+                self._joint_finger[joint_finger[name], j] = True
+        self._closing = torch.tensor(self.config.closing_direction)
+        self._lower = torch.tensor(self.config.lower)
+        self._upper = torch.tensor(self.config.upper)
+        self._compile = compile
+        self._palm_normal = torch.tensor(self.config.palm_normal / np.linalg.norm(self.config.palm_normal))
+
+    def _kernel(self, *args) -> torch.Tensor:
+        global _compiled_depth
+        if self._compile:
+            if _compiled_depth is None:
+                _compiled_depth = torch.compile(primitive_depth, dynamic=True)
+            try:
+                return _compiled_depth(*args)
+            except Exception as error:  # no C++ compiler: the same function, uncompiled
+                log.warning("compiling the cloud-fit kernel failed (%s); using it uncompiled", error)
+                self._compile = False
+        return primitive_depth(*args)
+
+    def depth(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor,
+              support_z: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, S) twice: for each collision primitive, how deep the deepest cloud point lies
+        inside it (negative: the distance of the closest point outside), and how far it reaches
+        below the support plane z = support_z (-inf without one)."""
+        cloud, support = [], []
+        c = self.options.chunk
+        for k in range(0, wrist_poses.shape[0], c):
+            d, s = self._depth(wrist_poses[k:k + c], joints[k:k + c], points, support_z)
+            cloud.append(d)
+            support.append(s)
+        return torch.cat(cloud), torch.cat(support)
+
+    def _depth(self, T: torch.Tensor, q: torch.Tensor, points: torch.Tensor, support_z: float | None
+               ) -> tuple[torch.Tensor, torch.Tensor]:
+        fk = self.tree.compiled_forward(q) if self._compile else self.tree.forward(q)
+        Rf, pf = fk.R[:, self._frame], fk.p[:, self._frame]  # (B, S, 3, 3), (B, S, 3) in the hand frame
+        Rs = T[:, None, :3, :3] @ Rf @ self._R.to(T)  # shape frames in the cloud frame
+        ps = (T[:, None, :3, :3] @ (pf + (Rf @ self._t.to(T).unsqueeze(-1)).squeeze(-1)).unsqueeze(-1)
+              ).squeeze(-1) + T[:, None, :3, 3]
+        M = torch.cat([Rs, -(ps.unsqueeze(-2) @ Rs)], dim=-2)  # (B, S, 4, 3): [p, 1] @ M = p in the primitive
+        cloud = self._kernel(M, self._half.to(T), self._radius.clamp(min=0).to(T), points[:, 0], points[:, 1],
+                             points[:, 2])
+        if support_z is None:
+            return cloud, torch.full_like(cloud, -torch.inf)
+        reach_down = torch.where(self._is_sphere, self._radius.to(T),
+                                 (Rs[..., 2, :].abs() * self._half.to(T)).sum(dim=-1))
+        return cloud, support_z - (ps[..., 2] - reach_down)
+
+    @torch.no_grad()
+    def fit(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor) -> CloudFitResult:
+        """Fit B grasps (wrist poses (B, 4, 4) of the hand base, target joints (B, dof)) to
+        points (P, 3), all in one frame."""
+        o = self.options
+        dtype = torch.float32  # millimetre tests: single precision is plenty and twice as fast
+        T0, q0, pts = wrist_poses.to(dtype), joints.to(dtype), points.to(dtype)
+        B = T0.shape[0]
+        support_z = float(pts[:, 2].min()) - o.support_margin if o.support_from_cloud else None
+        closing = self._closing.to(dtype)
+        opened = torch.maximum(q0 - o.opening * closing, self._lower.to(dtype))
+        # Back off along -approach, one step at a time, only the hands still inside the cloud.
+        approach = T0[:, :3, :3] @ self._palm_normal.to(dtype)
+        T = T0.clone()
+        steps_back = torch.zeros(B, dtype=torch.long)
+        pending = torch.arange(B)
+        fitted = torch.zeros(B, dtype=torch.bool)
+        for k in range(o.backoff_steps + 1):
+            if k:
+                T[pending, :3, 3] = T0[pending, :3, 3] - (k * o.backoff_step) * approach[pending]
+            depth, _ = self.depth(T[pending], opened[pending], pts)
+            clear = depth.max(dim=-1).values <= o.penetration_tolerance
+            fitted[pending[clear]] = True
+            steps_back[pending[clear]] = k
+            pending = pending[~clear]
+            if len(pending) == 0:
+                break
+        T = torch.where(fitted[:, None, None], T, T0)
+        # Close every finger in steps until one of its primitives reaches a cloud point; a finger
+        # that would go below the support plane stops where it is.
+        q = opened.clone()
+        limit = torch.minimum(q0 + o.max_extra_closing * closing, self._upper.to(dtype))
+        joint_finger = self._joint_finger.to(dtype)
+        active = fitted[:, None].repeat(1, len(self.finger_names))
+        touching = torch.zeros_like(active)
+        n_steps = int(np.ceil((o.opening + o.max_extra_closing) / o.close_step)) + 1
+        for _ in range(n_steps):
+            rows = torch.nonzero(active.any(dim=1)).squeeze(1)
+            if len(rows) == 0:
+                break
+            act, qr = active[rows], q[rows]
+            moving = (act.to(dtype) @ joint_finger) > 0  # (R, dof)
+            trial = torch.where(moving, torch.minimum(qr + o.close_step * closing, limit[rows]), qr)
+            d, below = self.depth(T[rows], trial, pts, support_z)  # (R, S)
+            finger_hit = ((d[:, None, :] > 0) & self._shape_finger[None]).any(dim=-1)  # (R, F)
+            finger_table = ((below[:, None, :] > 0) & self._shape_finger[None]).any(dim=-1)
+            hit = act & finger_hit
+            on_table = act & finger_table & ~finger_hit
+            stalled = act & ~finger_hit & ((trial - qr).abs() @ joint_finger.T < 1e-7)
+            touching[rows] |= hit
+            advance = moving & ~((on_table.to(dtype) @ joint_finger) > 0)
+            q[rows] = torch.where(advance, trial, qr)
+            active[rows] = act & ~(hit | stalled | on_table)
+        q = torch.where(fitted[:, None], q, q0)
+        backoff = torch.where(fitted, steps_back.to(dtype) * o.backoff_step, torch.zeros(B, dtype=dtype))
+        return CloudFitResult(T.to(wrist_poses.dtype), q.to(joints.dtype), backoff, fitted, touching)
