@@ -5,7 +5,9 @@
 
 For every test object (tabletop, no arm): one partial cloud from the dataset's simulated
 depth camera, 40 unguided DDIM samples (10 steps), each run through the MuJoCo grasp
-execution check (armaware_ros.sim.grasp_check, the same judge that labelled the data).
+execution check (armaware_ros.sim.grasp_check, the same judge that labelled the data), as the
+sampling API returns them (fitted to the cloud, armaware_ros.model.cloud_fit) and as the
+networks produced them (`*_without_fit` figures).
 Reports GSR, the share of samples rejected for table penetration, diversity (mean pairwise
 rotation distance and the number of approach-direction clusters per object), the
 evaluator's accuracy on the test objects' dataset grasps and on the checked samples, the
@@ -60,6 +62,7 @@ def approach_clusters(approach: np.ndarray, threshold_deg: float) -> int:
 
 
 def time_sampling(sampler: GraspSampler, cloud: torch.Tensor, candidates: int, repeats: int) -> dict:
+    """Encoder + 10 DDIM steps + joints + scores (the networks; the cloud fit is timed apart)."""
     sampler.sample(cloud, None, candidates, seed=0)  # warm-up
     total, encode, denoise = [], [], []
     for r in range(repeats):
@@ -100,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
 
     model = load_grasp_model(args.weights)
     sampler = GraspSampler(model)
+    raw_sampler = GraspSampler(model, fit_to_cloud=False)
     P = model.config.input_points
     manifest = dataset.load_manifest(args.data)
     entries = manifest.objects
@@ -116,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     per_object = []
     succ_all, table_all, score_all, top_succ = [], [], [], []
+    raw_succ, raw_table, raw_top, raw_reasons, fit_reasons = [], [], [], {}, {}
     eval_correct, eval_total, eval_pos_correct, eval_pos, eval_neg_correct, eval_neg = 0, 0, 0, 0, 0, 0
     t_start = time.perf_counter()
     for i, entry in enumerate(tqdm(test_entries, desc="test objects", dynamic_ncols=True)):
@@ -128,6 +133,16 @@ def main(argv: list[str] | None = None) -> int:
         table = np.array([r.reason == "penetration_table" for r in results])
         scores = out.scores.numpy()
         top = np.argsort(-scores, kind="stable")[: args.top]
+        raw = raw_sampler.sample(cloud, None, args.samples, seed=args.seed * 100003 + i)
+        raw7 = matrix_to_pose7(raw.wrist_poses.double()).numpy()
+        raw_results = [check.check(world, raw7[b], raw.joints[b].double().numpy()) for b in range(args.samples)]
+        raw_success = np.array([r.success for r in raw_results])
+        raw_succ.append(raw_success)
+        raw_table.append(np.array([r.reason == "penetration_table" for r in raw_results]))
+        raw_top.append(raw_success[np.argsort(-raw.scores.numpy(), kind="stable")[: args.top]])
+        for counter, rs in ((fit_reasons, results), (raw_reasons, raw_results)):
+            for r in rs:
+                counter[r.reason] = counter.get(r.reason, 0) + 1
         R = out.wrist_poses[:, :3, :3].double().numpy()
         d = rotation_distances_deg(R)
         approach = R @ approach_axis
@@ -168,12 +183,22 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(args.threads)
     cloud = torch.as_tensor(clouds[test_entries[0].id][0])
-    speed = time_sampling(sampler, cloud, 1000, repeats=7)
+    speed = time_sampling(raw_sampler, cloud, 1000, repeats=7)
     load = round(os.getloadavg()[0], 2)  # other jobs share the 2 cores
     big = resample_cloud(torch.cat([cloud, cloud + 1e-4 * torch.randn_like(cloud)] * 2), 2048)
-    speed_2048 = time_sampling(sampler, big, 1000, repeats=5)
+    speed_2048 = time_sampling(raw_sampler, big, 1000, repeats=5)
+    fit_s = {}
+    cond = sampler.prepare(cloud)
+    for n in (40, 1000):
+        raw = raw_sampler.sample(cloud, None, n, seed=0)
+        times = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            sampler.cloud_fit.fit(raw.wrist_poses, raw.joints, cond.points)
+            times.append(time.perf_counter() - t0)
+        fit_s[n] = statistics.median(times[1:])  # the first call compiles
     torch.set_num_threads(2 if args.threads == 1 else 1)
-    speed_2t = time_sampling(sampler, cloud, 1000, repeats=5)
+    speed_2t = time_sampling(raw_sampler, cloud, 1000, repeats=5)
 
     rot = [o["mean_pairwise_rotation_deg"] for o in per_object]
     clusters = [o["approach_clusters"] for o in per_object]
@@ -193,6 +218,11 @@ def main(argv: list[str] | None = None) -> int:
         "evaluator_accuracy_on_samples_pct": round(100 * sample_acc, 2),
         "gsr_top10_of_40_pct": round(100 * float(np.concatenate(top_succ).mean()), 2),
         "gsr_unranked_pct": round(100 * float(succ.mean()), 2),
+        "gsr_unguided_without_fit_pct": round(100 * float(np.concatenate(raw_succ).mean()), 2),
+        "table_penetration_without_fit_pct": round(100 * float(np.concatenate(raw_table).mean()), 2),
+        "gsr_top10_of_40_without_fit_pct": round(100 * float(np.concatenate(raw_top).mean()), 2),
+        "check_verdicts": {"fitted": dict(sorted(fit_reasons.items())),
+                           "without_fit": dict(sorted(raw_reasons.items()))},
         "objects_with_a_success_pct": round(100 * float(np.mean([s.any() for s in succ_all])), 2),
         "mean_pairwise_rotation_deg": round(float(np.mean(rot)), 2),
         "approach_clusters_mean": round(float(np.mean(clusters)), 2),
@@ -204,6 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         "speed": {"threads": args.threads, "input_points": P, "load_average_1min": load,
                   **{k: round(v, 4) for k, v in speed.items()},
                   "from_2048_points_s": round(speed_2048["total_s"], 4),
+                  "cloud_fit_40_s": round(fit_s[40], 4), "cloud_fit_1000_s": round(fit_s[1000], 4),
                   "other_thread_count_s": round(speed_2t["total_s"], 4)},
         "bench_wall_s": round(check_time, 1),
         "per_family": {},

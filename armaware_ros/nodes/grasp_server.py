@@ -77,6 +77,8 @@ PARAMETERS = {
     "guidance_iterations": (-1, _int("guidance steps per denoising step; < 1: sampler.yaml's", -1, 100)),
     "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
                                          "candidates; compiled during the warm-up (minutes)")),
+    "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
+                                 "contact) before it is judged and ranked")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
     "warm_up": (True, _flag("generate with and without joint proximity before serving (compiles kernels)")),
@@ -129,7 +131,8 @@ class GraspServer(Node):
         """The sampling settings of this node's parameters, for GraspPipeline.generate."""
         return {"steps": int(self._p("ddim_steps")), "lambda_c": self._p("lambda_c"), "lambda_s": self._p("lambda_s"),
                 "guidance_iterations": int(self._p("guidance_iterations")),
-                "compile_constraints": bool(self._p("compile_constraints"))}
+                "compile_constraints": bool(self._p("compile_constraints")),
+                "fit_to_cloud": bool(self._p("fit_to_cloud"))}
 
     def _validate_parameters(self, params) -> SetParametersResult:
         for p in params:
