@@ -151,8 +151,9 @@ class HandCloudFit:
         ps = (T[:, None, :3, :3] @ (pf + (Rf @ self._t.to(T).unsqueeze(-1)).squeeze(-1)).unsqueeze(-1)
               ).squeeze(-1) + T[:, None, :3, 3]
         M = torch.cat([Rs, -(ps.unsqueeze(-2) @ Rs)], dim=-2)  # (B, S, 4, 3): [p, 1] @ M = p in the primitive
-        cloud = self._kernel(M, self._half.to(T), self._radius.clamp(min=0).to(T), points[:, 0], points[:, 1],
-                             points[:, 2])
+        # contiguous coordinate rows: strided ones keep the compiled loop from vectorizing (4x slower)
+        px, py, pz = points.T.contiguous()
+        cloud = self._kernel(M.contiguous(), self._half.to(T), self._radius.clamp(min=0).to(T), px, py, pz)
         if support_z is None:
             return cloud, torch.full_like(cloud, -torch.inf)
         reach_down = torch.where(self._is_sphere, self._radius.to(T),
