@@ -45,7 +45,7 @@ hand_spheres: true             # the hand's spheres (at x, with predicted joints
 compile_constraints: false
 # Fit every finished grasp to the observed cloud before it is judged (armaware_ros.model.cloud_fit,
 # the same for every method): back the hand off until clear, close the fingers to first contact.
-# Unguided, 77 test objects x 40: GSR 41.3 % without, see docs/model.md for the figure with it.
+# Unguided, 77 test objects x 40: GSR 57.1 % with it, 41.3 % without (docs/model.md).
 fit_to_cloud: true
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
