@@ -47,6 +47,11 @@ compile_constraints: false
 # the same for every method): back the hand off until clear, close the fingers to first contact.
 # Unguided, 77 test objects x 40: GSR 57.1 % with it, 41.3 % without (docs/model.md).
 fit_to_cloud: true
+# The fit sees the cloud, not the scene: its backoff or a closing finger can touch an obstacle
+# (220 objects: guided FR 2-5 points lower, GSR 14-15 higher, docs/results.md). true: keep the fit
+# only where it does not turn a sphere / IK-feasible grasp infeasible (one more constraint
+# evaluation). Measured on 30 objects of S2 only (docs/results.md), hence not the default yet.
+fit_keeps_feasibility: false
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
 reach_tol_rad: 0.02

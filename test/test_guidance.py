@@ -250,3 +250,20 @@ def test_bad_inputs_raise(corridor_sampler):
         corridor_sampler.sample(cloud, q_cur=[0.0, 1.0])
     with pytest.raises(ValueError, match="num_candidates"):
         corridor_sampler.sample(cloud, num_candidates=0)
+
+
+def test_cloud_fit_options(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    runs = {name: corridor_sampler.sample(cloud, num_candidates=32, seed=3, method="rs", options=opts)
+            for name, opts in {"raw": {"fit_to_cloud": False}, "fit": {},
+                               "keep": {"fit_keeps_feasibility": True}}.items()}
+    raw, fit, keep = runs["raw"], runs["fit"], runs["keep"]
+    assert not np.allclose(raw.hand_joints, fit.hand_joints)
+    # the fit moves a hand only back along its palm normal: orientations stay the network's
+    np.testing.assert_allclose(raw.wrist_poses[:, :3, :3], fit.wrist_poses[:, :3, :3], atol=1e-5)
+    moved = fit.wrist_poses[:, :3, 3] - raw.wrist_poses[:, :3, 3]
+    along = np.einsum("bi,bi->b", moved, -raw.wrist_poses[:, :3, 0])
+    np.testing.assert_allclose(np.linalg.norm(moved, axis=1), along, atol=1e-5)
+    # fit_keeps_feasibility: no grasp feasible without the fit loses its feasibility
+    assert keep.feasible[raw.feasible].all()
+    assert keep.feasible.sum() >= max(raw.feasible.sum(), 1)

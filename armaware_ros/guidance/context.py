@@ -8,6 +8,7 @@ normalizer's poses are base-frame poses.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import defaultdict
 from contextlib import contextmanager
@@ -172,22 +173,41 @@ class SamplingContext:
             return torch.where(torch.isfinite(dv).all(dim=-1, keepdim=True), dv, torch.zeros_like(dv))
 
     # ---- the shared evaluation protocol -------------------------------------------------
+    def _reach_ok(self, val: ArmValue) -> torch.Tensor:
+        o = self.options
+        return val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
+
+    def _feasible(self, val: ArmValue) -> torch.Tensor:
+        return self._reach_ok(val) & (val.clearance > 0)
+
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None) -> SampleResult:
         """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init)."""
         o = self.options
         x0 = x0.detach()
         joints = self.hand_joints(x0)
+        lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
+        val = None
         if o.fit_to_cloud and self.sampler.cloud_fit is not None:
             with self.timer("cloud_fit"):
                 fitted = self.sampler.cloud_fit.fit(self.poses(x0), joints, self.cond.points)
-                x0 = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
-                joints = fitted.joints
+                x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
+            val_fit = self.evaluate(x_fit, lam, gradient=False, all_on=True, hand_joints=fitted.joints)
+            if o.fit_keeps_feasibility:
+                # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
+                # obstacle. Kept unless it turns a feasible grasp (sphere / IK verdict) infeasible.
+                val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
+                keep = self._feasible(val_fit) | ~self._feasible(val)
+            else:
+                keep = torch.ones(x0.shape[0], dtype=torch.bool)
+            x0 = torch.where(keep[:, None], x_fit, x0)
+            joints = torch.where(keep[:, None], fitted.joints.to(joints.dtype), joints)
+            val = val_fit if val is None else _select(keep, val_fit, val)
+        if val is None:
+            val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
         with self.timer("evaluator"), torch.inference_mode():
             scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
-        lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
-        val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
         X = self.poses(x0)
-        reach_ok = val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
+        reach_ok = self._reach_ok(val)
         colli_ok = val.clearance > 0
         arm = self.constraints.arm
 
@@ -219,6 +239,16 @@ class SamplingContext:
             hand_joint_names=list(arm.config.get("hand", {}).get("joint_names", [])),
             arm_joint_names=list(arm.joint_names),
         )
+
+
+def _select(mask: torch.Tensor, a: ArmValue, b: ArmValue) -> ArmValue:
+    """Per candidate: a's values where mask, b's elsewhere."""
+    def pick(x, y):
+        if x is None or y is None:
+            return None
+        m = mask.view(-1, *([1] * (x.dim() - 1)))
+        return torch.where(m, x, y)
+    return ArmValue(**{f.name: pick(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(ArmValue)})
 
 
 class History:

@@ -55,6 +55,7 @@ class SamplerOptions:
     hand_spheres: bool = True
     compile_constraints: bool = False
     fit_to_cloud: bool = True
+    fit_keeps_feasibility: bool = False
     reach_tol_m: float = 0.005
     reach_tol_rad: float = 0.02
     pd_joint_samples: int = 8

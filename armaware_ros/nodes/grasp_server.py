@@ -99,7 +99,7 @@ class GraspServer(Node):
                                           sampler_config=self._p("sampler_config"))
         self.pipeline = pipeline
         if self._p("warm_up"):
-            self.get_logger().info("warming up (first generation compiles the clearance kernels) ...")
+            self.get_logger().info("warming up (generations with and without joint proximity compile the kernels) ...")
             self.get_logger().info(f"warm-up took {pipeline.warm_up(**self._generate_options()):.1f} s")
         self._lock = threading.Lock()
         self._latest_cloud: PointCloud2 | None = None
