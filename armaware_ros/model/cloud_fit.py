@@ -66,7 +66,16 @@ def primitive_depth(M, half, radius, px, py, pz):
     return depth.amax(dim=-1)
 
 
+def hand_frames(tree: KinematicTree, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The hand's frames (R, p) for joints q (B, dof). Compiled on its own, not through
+    KinematicTree.compiled_forward: that one is shared with the guidance's hand and arm trees
+    in other dtypes and grad modes, and every such variant takes a recompilation."""
+    fk = tree.forward(q)
+    return fk.R, fk.p
+
+
 _compiled_depth = None
+_compiled_frames = None
 
 
 class HandCloudFit:
@@ -130,11 +139,27 @@ class HandCloudFit:
                 self._compile = False
         return primitive_depth(*args)
 
+    def _frames(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        global _compiled_frames
+        if self._compile:
+            if _compiled_frames is None:
+                _compiled_frames = torch.compile(hand_frames, dynamic=True)
+            try:
+                return _compiled_frames(self.tree, q.contiguous())
+            except Exception as error:
+                log.warning("compiling the cloud-fit kinematics failed (%s); using it uncompiled", error)
+                self._compile = False
+        return hand_frames(self.tree, q)
+
     def depth(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor,
               support_z: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """(B, S) twice: for each collision primitive, how deep the deepest cloud point lies
         inside it (negative: the distance of the closest point outside), and how far it reaches
         below the support plane z = support_z (-inf without one)."""
+        if wrist_poses.shape[0] == 1:
+            # a batch of one would make torch.compile specialize and compile again (seconds)
+            d, s = self.depth(wrist_poses.repeat(2, 1, 1), joints.repeat(2, 1), points, support_z)
+            return d[:1], s[:1]
         cloud, support = [], []
         c = self.options.chunk
         for k in range(0, wrist_poses.shape[0], c):
@@ -145,8 +170,8 @@ class HandCloudFit:
 
     def _depth(self, T: torch.Tensor, q: torch.Tensor, points: torch.Tensor, support_z: float | None
                ) -> tuple[torch.Tensor, torch.Tensor]:
-        fk = self.tree.compiled_forward(q) if self._compile else self.tree.forward(q)
-        Rf, pf = fk.R[:, self._frame], fk.p[:, self._frame]  # (B, S, 3, 3), (B, S, 3) in the hand frame
+        R_all, p_all = self._frames(q)
+        Rf, pf = R_all[:, self._frame], p_all[:, self._frame]  # (B, S, 3, 3), (B, S, 3) in the hand frame
         Rs = T[:, None, :3, :3] @ Rf @ self._R.to(T)  # shape frames in the cloud frame
         ps = (T[:, None, :3, :3] @ (pf + (Rf @ self._t.to(T).unsqueeze(-1)).squeeze(-1)).unsqueeze(-1)
               ).squeeze(-1) + T[:, None, :3, 3]
