@@ -66,16 +66,22 @@ def primitive_depth(M, half, radius, px, py, pz):
     return depth.amax(dim=-1)
 
 
-def hand_frames(tree: KinematicTree, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The hand's frames (R, p) for joints q (B, dof). Compiled on its own, not through
-    KinematicTree.compiled_forward: that one is shared with the guidance's hand and arm trees
-    in other dtypes and grad modes, and every such variant takes a recompilation."""
+def fit_depths(tree: KinematicTree, T, q, frame, R, t, half, radius, px, py, pz, support_z):
+    """Hand base poses T (B, 4, 4) and joints q (B, dof) -> (B, S) twice: the depth of the
+    deepest cloud point inside each collision primitive (primitive_depth) and how far each
+    primitive reaches below the plane z = support_z (a 0-d tensor; -inf: no plane). One
+    function so that torch.compile fuses the kinematics, the primitive frames and the test."""
     fk = tree.forward(q)
-    return fk.R, fk.p
+    Rf, pf = fk.R[:, frame], fk.p[:, frame]  # (B, S, 3, 3), (B, S, 3) in the hand frame
+    Rs = T[:, None, :3, :3] @ Rf @ R  # primitive frames in the cloud frame
+    ps = (T[:, None, :3, :3] @ (pf + (Rf @ t.unsqueeze(-1)).squeeze(-1)).unsqueeze(-1)).squeeze(-1) + T[:, None, :3, 3]
+    M = torch.cat([Rs, -(ps.unsqueeze(-2) @ Rs)], dim=-2)  # (B, S, 4, 3): [p, 1] @ M = p in the primitive
+    cloud = primitive_depth(M, half, radius, px, py, pz)
+    reach_down = radius + (Rs[..., 2, :].abs() * half).sum(dim=-1)  # a sphere has half 0, a box radius 0
+    return cloud, support_z - (ps[..., 2] - reach_down)
 
 
-_compiled_depth = None
-_compiled_frames = None
+_compiled_depths = None
 
 
 class HandCloudFit:
@@ -113,7 +119,6 @@ class HandCloudFit:
         self._t = torch.tensor(np.stack(t))
         self._half = torch.tensor(np.stack(half))
         self._radius = torch.tensor(radius)
-        self._is_sphere = self._radius > 0
         finger_t = torch.tensor(finger)
         self.finger_names = finger_names
         self._shape_finger = torch.stack([finger_t == k for k in range(len(finger_names))])  # (F, S)
@@ -127,29 +132,17 @@ class HandCloudFit:
         self._compile = compile
         self._palm_normal = torch.tensor(self.config.palm_normal / np.linalg.norm(self.config.palm_normal))
 
-    def _kernel(self, *args) -> torch.Tensor:
-        global _compiled_depth
+    def _depths(self, *args) -> tuple[torch.Tensor, torch.Tensor]:
+        global _compiled_depths
         if self._compile:
-            if _compiled_depth is None:
-                _compiled_depth = torch.compile(primitive_depth, dynamic=True)
+            if _compiled_depths is None:
+                _compiled_depths = torch.compile(fit_depths, dynamic=True)
             try:
-                return _compiled_depth(*args)
+                return _compiled_depths(self.tree, *args)
             except Exception as error:  # no C++ compiler: the same function, uncompiled
-                log.warning("compiling the cloud-fit kernel failed (%s); using it uncompiled", error)
+                log.warning("compiling the cloud fit failed (%s); using it uncompiled", error)
                 self._compile = False
-        return primitive_depth(*args)
-
-    def _frames(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        global _compiled_frames
-        if self._compile:
-            if _compiled_frames is None:
-                _compiled_frames = torch.compile(hand_frames, dynamic=True)
-            try:
-                return _compiled_frames(self.tree, q.contiguous())
-            except Exception as error:
-                log.warning("compiling the cloud-fit kinematics failed (%s); using it uncompiled", error)
-                self._compile = False
-        return hand_frames(self.tree, q)
+        return fit_depths(self.tree, *args)
 
     def depth(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor,
               support_z: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -170,20 +163,11 @@ class HandCloudFit:
 
     def _depth(self, T: torch.Tensor, q: torch.Tensor, points: torch.Tensor, support_z: float | None
                ) -> tuple[torch.Tensor, torch.Tensor]:
-        R_all, p_all = self._frames(q)
-        Rf, pf = R_all[:, self._frame], p_all[:, self._frame]  # (B, S, 3, 3), (B, S, 3) in the hand frame
-        Rs = T[:, None, :3, :3] @ Rf @ self._R.to(T)  # shape frames in the cloud frame
-        ps = (T[:, None, :3, :3] @ (pf + (Rf @ self._t.to(T).unsqueeze(-1)).squeeze(-1)).unsqueeze(-1)
-              ).squeeze(-1) + T[:, None, :3, 3]
-        M = torch.cat([Rs, -(ps.unsqueeze(-2) @ Rs)], dim=-2)  # (B, S, 4, 3): [p, 1] @ M = p in the primitive
         # contiguous coordinate rows: strided ones keep the compiled loop from vectorizing (4x slower)
         px, py, pz = points.T.contiguous()
-        cloud = self._kernel(M.contiguous(), self._half.to(T), self._radius.clamp(min=0).to(T), px, py, pz)
-        if support_z is None:
-            return cloud, torch.full_like(cloud, -torch.inf)
-        reach_down = torch.where(self._is_sphere, self._radius.to(T),
-                                 (Rs[..., 2, :].abs() * self._half.to(T)).sum(dim=-1))
-        return cloud, support_z - (ps[..., 2] - reach_down)
+        plane = torch.tensor(-torch.inf if support_z is None else support_z, dtype=T.dtype)
+        return self._depths(T.contiguous(), q.contiguous(), self._frame, self._R.to(T), self._t.to(T),
+                            self._half.to(T), self._radius.clamp(min=0).to(T), px, py, pz, plane)
 
     @torch.no_grad()
     def fit(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor) -> CloudFitResult:
@@ -196,22 +180,26 @@ class HandCloudFit:
         support_z = float(pts[:, 2].min()) - o.support_margin if o.support_from_cloud else None
         closing = self._closing.to(dtype)
         opened = torch.maximum(q0 - o.opening * closing, self._lower.to(dtype))
-        # Back off along -approach, one step at a time, only the hands still inside the cloud.
+        # Back off along -approach: the hands inside the cloud try every backoff at once and
+        # take the first that is clear (one batched test instead of one per step).
         approach = T0[:, :3, :3] @ self._palm_normal.to(dtype)
-        T = T0.clone()
+        depth, _ = self.depth(T0, opened, pts)
+        fitted = depth.max(dim=-1).values <= o.penetration_tolerance
         steps_back = torch.zeros(B, dtype=torch.long)
-        pending = torch.arange(B)
-        fitted = torch.zeros(B, dtype=torch.bool)
-        for k in range(o.backoff_steps + 1):
-            if k:
-                T[pending, :3, 3] = T0[pending, :3, 3] - (k * o.backoff_step) * approach[pending]
-            depth, _ = self.depth(T[pending], opened[pending], pts)
-            clear = depth.max(dim=-1).values <= o.penetration_tolerance
-            fitted[pending[clear]] = True
-            steps_back[pending[clear]] = k
-            pending = pending[~clear]
-            if len(pending) == 0:
-                break
+        T = T0.clone()
+        pending = torch.nonzero(~fitted).squeeze(1)
+        if len(pending) and o.backoff_steps > 0:
+            k = torch.arange(1, o.backoff_steps + 1, dtype=dtype)
+            Tk = T0[pending, None].repeat(1, len(k), 1, 1)
+            Tk[..., :3, 3] -= (k[None, :, None] * o.backoff_step) * approach[pending, None]
+            depth, _ = self.depth(Tk.reshape(-1, 4, 4), opened[pending].repeat_interleave(len(k), 0), pts)
+            clear = depth.max(dim=-1).values.reshape(len(pending), len(k)) <= o.penetration_tolerance
+            found = clear.any(dim=1)
+            first = clear.to(torch.int8).argmax(dim=1)
+            rows = pending[found]
+            fitted[rows] = True
+            steps_back[rows] = first[found] + 1
+            T[rows] = Tk[torch.nonzero(found).squeeze(1), first[found]]
         T = torch.where(fitted[:, None, None], T, T0)
         # Close every finger in steps until one of its primitives reaches a cloud point; a finger
         # that would go below the support plane stops where it is.
