@@ -72,9 +72,11 @@ class GraspPipeline:
 
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
                  lambda_s: float = -1.0, guidance_iterations: int = -1,
-                 compile_constraints: bool | None = None, fit_to_cloud: bool | None = None) -> RankedGrasps:
+                 compile_constraints: bool | None = None, fit_to_cloud: bool | None = None,
+                 fit_keeps_feasibility: bool | None = None) -> RankedGrasps:
         """Ranked grasps for one request. lambda_c, lambda_s < 0 and guidance_iterations < 1
-        (and compile_constraints, fit_to_cloud None) keep the sampler options' values."""
+        (and compile_constraints, fit_to_cloud, fit_keeps_feasibility None) keep the sampler
+        options' values."""
         overrides: dict = {"use_joint": bool(request.use_joint_proximity)}
         if steps:
             overrides["num_inference_steps"] = int(steps)
@@ -88,6 +90,8 @@ class GraspPipeline:
             overrides["compile_constraints"] = bool(compile_constraints)
         if fit_to_cloud is not None:
             overrides["fit_to_cloud"] = bool(fit_to_cloud)
+        if fit_keeps_feasibility is not None:
+            overrides["fit_keeps_feasibility"] = bool(fit_keeps_feasibility)
         q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
         sampler = self._sampler_for(self.scene.compose(request.extra_obstacles))
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,

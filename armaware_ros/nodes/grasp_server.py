@@ -79,6 +79,8 @@ PARAMETERS = {
                                          "candidates; compiled during the warm-up (minutes)")),
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
                                  "contact) before it is judged and ranked")),
+    "fit_keeps_feasibility": (True, _flag("keep the fit only where it does not make a feasible grasp infeasible "
+                                          "(one more constraint evaluation per request)")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
     "warm_up": (True, _flag("generate with and without joint proximity before serving (compiles kernels)")),
@@ -132,7 +134,8 @@ class GraspServer(Node):
         return {"steps": int(self._p("ddim_steps")), "lambda_c": self._p("lambda_c"), "lambda_s": self._p("lambda_s"),
                 "guidance_iterations": int(self._p("guidance_iterations")),
                 "compile_constraints": bool(self._p("compile_constraints")),
-                "fit_to_cloud": bool(self._p("fit_to_cloud"))}
+                "fit_to_cloud": bool(self._p("fit_to_cloud")),
+                "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility"))}
 
     def _validate_parameters(self, params) -> SetParametersResult:
         for p in params:
