@@ -186,23 +186,23 @@ class SamplingContext:
         x0 = x0.detach()
         joints = self.hand_joints(x0)
         lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
-        val = None
         if o.fit_to_cloud and self.sampler.cloud_fit is not None:
             with self.timer("cloud_fit"):
                 fitted = self.sampler.cloud_fit.fit(self.poses(x0), joints, self.cond.points)
                 x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
-            val_fit = self.evaluate(x_fit, lam, gradient=False, all_on=True, hand_joints=fitted.joints)
+                q_fit = fitted.joints.to(joints.dtype)
+            val_fit = self.evaluate(x_fit, lam, gradient=False, all_on=True, hand_joints=q_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
                 # obstacle. Kept unless it turns a feasible grasp (sphere / IK verdict) infeasible.
-                val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
-                keep = self._feasible(val_fit) | ~self._feasible(val)
+                val_raw = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
+                keep = self._feasible(val_fit) | ~self._feasible(val_raw)
+                x0 = torch.where(keep[:, None], x_fit, x0)
+                joints = torch.where(keep[:, None], q_fit, joints)
+                val = _select(keep, val_fit, val_raw)
             else:
-                keep = torch.ones(x0.shape[0], dtype=torch.bool)
-            x0 = torch.where(keep[:, None], x_fit, x0)
-            joints = torch.where(keep[:, None], fitted.joints.to(joints.dtype), joints)
-            val = val_fit if val is None else _select(keep, val_fit, val)
-        if val is None:
+                x0, joints, val = x_fit, q_fit, val_fit
+        else:
             val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
         with self.timer("evaluator"), torch.inference_mode():
             scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
