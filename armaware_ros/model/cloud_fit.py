@@ -112,7 +112,7 @@ class HandCloudFit:
                 R.append(s.origin[:3, :3])
                 t.append(s.origin[:3, 3])
                 half.append(np.asarray(s.size) / 2 if s.kind == "box" else np.zeros(3))
-                radius.append(s.size[0] if s.kind == "sphere" else -1.0)
+                radius.append(s.size[0] if s.kind == "sphere" else 0.0)  # 0: a box (primitive_depth)
                 finger.append(owner)
         self._frame = torch.tensor(frames)
         self._R = torch.tensor(np.stack(R))
@@ -167,7 +167,7 @@ class HandCloudFit:
         px, py, pz = points.T.contiguous()
         plane = torch.tensor(-torch.inf if support_z is None else support_z, dtype=T.dtype)
         return self._depths(T.contiguous(), q.contiguous(), self._frame, self._R.to(T), self._t.to(T),
-                            self._half.to(T), self._radius.clamp(min=0).to(T), px, py, pz, plane)
+                            self._half.to(T), self._radius.to(T), px, py, pz, plane)
 
     @torch.no_grad()
     def fit(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor) -> CloudFitResult:
