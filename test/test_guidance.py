@@ -116,6 +116,32 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     assert eager.clearance.lt(0).any()  # the collision branch of the gradient is exercised
 
 
+@pytest.mark.parametrize("switch", [{}, {"use_collision": False}, {"use_reach": False}, {"use_joint": False}])
+def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
+    """Clearances of branches that cannot be q* are skipped: g, q*, every term at q* and the
+    gradient are bit-identical to evaluating all branches, and some branches are skipped."""
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    gen = torch.Generator().manual_seed(7)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
+        200, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    x[:40, :3, 3] += 0.3  # out of reach
+    hand = 0.3 * torch.rand(200, 16, generator=gen, dtype=torch.float64)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((200,), 30.0, dtype=torch.float64), alpha=0.7, **switch)
+    full = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, prune_branches=False)
+    pruned = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, prune_branches=True)
+    for name in ("q", "branch", "f", "f_reach", "f_colli", "f_joint", "f_c", "clearance", "arm_clearance",
+                 "hand_clearance", "reach_error_m", "reach_error_rad", "within_limits", "grad_twist"):
+        assert torch.equal(getattr(pruned, name), getattr(full, name)), name
+    assert full.clearance.lt(0).any() and full.clearance.gt(0).any()
+    rows = []
+    inner = c._arm_clearance_rows
+    c._arm_clearance_rows = lambda fk, r: (rows.append(r.numel()), inner(fk, r))[1]
+    c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, prune_branches=True)
+    assert sum(rows) < 200 * 8
+
+
 def test_reach_gradient_points_back_into_the_workspace(ur5):
     c = ArmConstraints(ur5, load_scene("b_boundary"), hand_spheres=False)
     x = ur5.wrist_pose(ur5.home.expand(4, 6).clone())

@@ -134,7 +134,7 @@ class ArmConstraints:
                 self._compiled = torch.compile(self.evaluate)
             if self._compiled is not False:
                 try:
-                    return self._compiled(x, weights, **kwargs)
+                    return self._compiled(x, weights, prune_branches=False, **kwargs)
                 except Exception as error:  # no C++ compiler, an op inductor cannot lower
                     log.warning("compiling the constraint evaluation failed (%s); evaluating eagerly", error)
                     self._compiled = False
@@ -160,6 +160,38 @@ class ArmConstraints:
                             self._frame, self._centre[None].float(), self._radius.float())
         return d.to(fk.R.dtype).view(B, K), s.view(B, K)
 
+    def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs) -> tuple[torch.Tensor, torch.Tensor]:
+        """arm_clearance for the branches that can be q* only; +inf (sphere 0) for the others.
+
+        f is non-increasing in the clearance d = min(d_arm, d_hand) <= d_hand, so f evaluated at
+        d_hand bounds every branch's f from below (in floating point too: the same `costs`).
+        The branch with the smallest bound is evaluated first; a branch whose bound exceeds
+        that branch's f cannot be the argmin. g, q* and grad g are those of the full evaluation;
+        only the clearances of branches that are not q* are left out."""
+        B, K = fk.R.shape[:2]
+        d_hand_all = d_hand[:, None].expand(B, K)
+        bound = costs(d_hand_all)[0]
+        first = bound.argmin(dim=1)
+        rows = torch.arange(B) * K + first
+        d_arm = torch.full((B * K,), float("inf"), dtype=fk.R.dtype)
+        s_arm = torch.zeros(B * K, dtype=torch.long)
+        d_arm[rows], s_arm[rows] = self._arm_clearance_rows(fk, rows)
+        f_first = costs(torch.minimum(d_arm.view(B, K), d_hand_all))[0].gather(1, first[:, None])
+        more = (bound <= f_first).view(-1)
+        more[rows] = False
+        more = more.nonzero().squeeze(-1)
+        if more.numel():
+            d_arm[more], s_arm[more] = self._arm_clearance_rows(fk, more)
+        return d_arm.view(B, K), s_arm.view(B, K)
+
+    def _arm_clearance_rows(self, fk: FkResult, rows: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """arm_clearance of the flattened (B * K) configurations `rows`."""
+        F_ = fk.R.shape[2]
+        R = fk.R.reshape(-1, F_, 3, 3)[rows].float()
+        p = fk.p.reshape(-1, F_, 3)[rows].float()
+        d, s = self._kernel(self.scene, R, p, self._frame, self._centre[None].float(), self._radius.float())
+        return d.to(fk.R.dtype), s
+
     def hand_clearance(self, x: torch.Tensor, local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere;
         local: the sphere centres in the hand frame, (S, 3) or (B, S, 3) (Hand.sphere_centres)."""
@@ -184,12 +216,16 @@ class ArmConstraints:
         hand_joints: torch.Tensor | None = None,
         num_ik_solutions: int | None = None,
         gradient: bool = True,
+        prune_branches: bool = True,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
         q_cur (n,): joint-proximity reference (f_joint is 0 without it). q_ref (B, n) or (n,):
         reference for the IK solver (2*pi shifts, warm starts); defaults to q_cur, else home.
         hand_joints (B, h): for the hand's spheres; the open pose if None.
+        prune_branches: compute the arm's clearance only for branches that can be q*
+        (_pruned_arm_clearance; the same g, q* and grad g). Off in the compiled evaluation,
+        whose data-dependent row selection would split the graph.
         """
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
@@ -209,8 +245,15 @@ class ArmConstraints:
         w2 = weights.rotation_weight**2
         f_reach = 0.5 * ((e_p * e_p).sum(-1) + w2 * (e_r * e_r).sum(-1) + (over**2 + under**2).sum(-1))
 
-        # Collision: smallest clearance over the arm's spheres (per branch) and the hand's.
-        d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
+        if q_cur is not None:
+            dq = q - q_cur.to(q)
+            f_joint = 0.5 * (dq * dq).sum(-1)
+        else:
+            f_joint = torch.zeros(B, K, dtype=dtype)
+        a, kappa = weights.alpha, weights.kappa
+        w_reach, w_colli = a * weights.use_reach, (1.0 - a) * weights.use_collision
+
+        # Collision: smallest clearance over the hand's spheres (once per pose) and the arm's (per branch).
         if self.use_hand_spheres:
             # the hand's FK is the costliest part for small batches: once per evaluation
             hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype)
@@ -218,18 +261,20 @@ class ArmConstraints:
         else:
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
-        d = torch.minimum(d_arm, d_hand[:, None])
-        kappa = weights.kappa
-        f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
+        lam_s = weights.lambda_s * weights.use_joint
 
-        if q_cur is not None:
-            dq = q - q_cur.to(q)
-            f_joint = 0.5 * (dq * dq).sum(-1)
+        def costs(d: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            """f, f_c, f_colli of every branch for clearances d (B, K)."""
+            f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
+            f_c = w_reach * f_reach + w_colli * f_colli
+            return lam_c[:, None] * f_c + lam_s * f_joint, f_c, f_colli
+
+        if prune_branches:
+            d_arm, s_arm = self._pruned_arm_clearance(fk, d_hand, costs)
         else:
-            f_joint = torch.zeros(B, K, dtype=dtype)
-        a = weights.alpha
-        f_c = a * f_reach * weights.use_reach + (1.0 - a) * f_colli * weights.use_collision
-        f = lam_c[:, None] * f_c + weights.lambda_s * weights.use_joint * f_joint
+            d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
+        d = torch.minimum(d_arm, d_hand[:, None])
+        f, f_c, f_colli = costs(d)
         branch = f.argmin(dim=1)
 
         q_star = _gather(q, branch)
