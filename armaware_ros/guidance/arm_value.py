@@ -116,6 +116,7 @@ class ArmConstraints:
         self._centre = arm.spheres.centre[order]
         self._radius = arm.spheres.radius[order]
         self._groups = [(int(f), (self._frame == f).nonzero().squeeze(-1)) for f in torch.unique(self._frame)]
+        self._subset = torch.stack([idx[self._radius[idx].argmax()] for _, idx in self._groups])
         self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
@@ -161,22 +162,28 @@ class ArmConstraints:
         return d.to(fk.R.dtype).view(B, K), s.view(B, K)
 
     def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs) -> tuple[torch.Tensor, torch.Tensor]:
-        """arm_clearance for the branches that can be q* only; +inf (sphere 0) for the others.
+        """arm_clearance for the branches that can be q* only; for the others an upper bound.
 
-        f is non-increasing in the clearance d = min(d_arm, d_hand) <= d_hand, so f evaluated at
-        d_hand bounds every branch's f from below (in floating point too: the same `costs`).
-        The branch with the smallest bound is evaluated first; a branch whose bound exceeds
-        that branch's f cannot be the argmin. g, q* and grad g are those of the full evaluation;
-        only the clearances of branches that are not q* are left out."""
+        Any subset of the spheres bounds the clearance from above (here the largest sphere of
+        each frame, evaluated for every branch), and f is non-increasing in the clearance
+        d = min(d_arm, d_hand), so f at min(d_subset, d_hand) bounds each branch's f from below
+        (in floating point too: the same `costs`). The branch with the smallest bound is
+        evaluated first; a branch whose bound exceeds that branch's f cannot be the argmin and
+        keeps its bound, so its f stays above the minimum. g, q* and grad g are those of the
+        full evaluation. UR5, 1000 candidates in S1: about half the branches are evaluated."""
         B, K = fk.R.shape[:2]
-        d_hand_all = d_hand[:, None].expand(B, K)
-        bound = costs(d_hand_all)[0]
+        F_ = fk.R.shape[2]
+        sub = self._subset
+        d_sub, _ = self._kernel(self.scene, fk.R.reshape(B * K, F_, 3, 3).float(), fk.p.reshape(B * K, F_, 3).float(),
+                                self._frame[sub], self._centre[sub][None].float(), self._radius[sub].float())
+        d_bound = torch.minimum(d_sub.to(fk.R.dtype).view(B, K), d_hand[:, None])
+        bound = costs(d_bound)[0]
         first = bound.argmin(dim=1)
         rows = torch.arange(B) * K + first
-        d_arm = torch.full((B * K,), float("inf"), dtype=fk.R.dtype)
+        d_arm = d_sub.to(fk.R.dtype)  # the bound stands for the branches that are not evaluated
         s_arm = torch.zeros(B * K, dtype=torch.long)
         d_arm[rows], s_arm[rows] = self._arm_clearance_rows(fk, rows)
-        f_first = costs(torch.minimum(d_arm.view(B, K), d_hand_all))[0].gather(1, first[:, None])
+        f_first = costs(torch.minimum(d_arm.view(B, K), d_bound))[0].gather(1, first[:, None])
         more = (bound <= f_first).view(-1)
         more[rows] = False
         more = more.nonzero().squeeze(-1)
