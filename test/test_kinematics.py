@@ -117,6 +117,10 @@ def test_compiled_forward_equals_forward():
     q = hand.open_pose + 0.3 * torch.rand(7, hand.dof, dtype=torch.float64)
     a, b = hand.tree.forward(q), hand.tree.compiled_forward(q)
     assert torch.allclose(a.R, b.R, atol=1e-12) and torch.allclose(a.p, b.p, atol=1e-12)
+    # batched sphere centres go through their own compiled function
+    centres = hand.sphere_centres(q)
+    assert hand._compiled_centres not in (None, False)
+    torch.testing.assert_close(centres, hand.spheres.world_centres(a), rtol=0, atol=1e-12)
     # the open pose's centres are cached, and a copy is handed out
     c = hand.sphere_centres(None)
     c += 1.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import torch
@@ -10,6 +11,8 @@ from armaware_ros.kinematics.pose_checks import check_joints
 from armaware_ros.kinematics.spheres import SphereModel, load_sphere_model
 from armaware_ros.kinematics.tree import KinematicTree
 from armaware_ros.kinematics.urdf import load_urdf
+
+log = logging.getLogger(__name__)
 
 
 class HandModel:
@@ -27,6 +30,7 @@ class HandModel:
         self.sphere_file = (config_file.parent / config["spheres"]).resolve()
         self.spheres: SphereModel = load_sphere_model(self.sphere_file, self.tree.frame_names)
         self._open_centres: dict[torch.dtype, torch.Tensor] = {}
+        self._compiled_centres = None  # None (not yet), the compiled _centres, or False (compiling failed)
 
     @property
     def dof(self) -> int:
@@ -35,13 +39,27 @@ class HandModel:
     def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64) -> torch.Tensor:
         """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None.
 
-        Batches go through the compiled FK: guidance calls this at every step for every
-        candidate, where the eager FK's per-operation overhead dominated."""
+        Batches go through torch.compile (FK and the centres as one function): guidance calls
+        this at every step for every candidate, where the eager FK's per-operation overhead
+        (small batches) and the gather of every sphere's frame (large ones) dominated: 1000
+        candidates 9.9 -> 4.7 ms, 40: 1.3 -> 1.1 ms (the FK alone compiled, then eager centres)."""
         if q_hand is None:
             if dtype not in self._open_centres:
                 self._open_centres[dtype] = self.spheres.world_centres(self.tree.forward(self.open_pose.to(dtype)))
             return self._open_centres[dtype].clone()
         q_hand = q_hand.to(dtype)
         check_joints(q_hand, self.dof, "hand joints")
-        fk = self.tree.compiled_forward(q_hand) if q_hand.dim() > 1 else self.tree.forward(q_hand)
-        return self.spheres.world_centres(fk)
+        if q_hand.dim() == 1:
+            return self._centres(q_hand)
+        if self._compiled_centres is None:
+            self._compiled_centres = torch.compile(self._centres, dynamic=True)
+        if self._compiled_centres is not False:
+            try:
+                return self._compiled_centres(q_hand)
+            except Exception as error:  # no C++ compiler, unsupported op
+                log.warning("compiling the hand's sphere centres failed (%s); using them uncompiled", error)
+                self._compiled_centres = False
+        return self._centres(q_hand)
+
+    def _centres(self, q_hand: torch.Tensor) -> torch.Tensor:
+        return self.spheres.world_centres(self.tree.forward(q_hand))
