@@ -44,6 +44,8 @@ from armaware_ros.scene.scene import Scene
 
 log = logging.getLogger(__name__)
 
+PRUNE_MIN_POSES = 256  # ArmConstraints.evaluate prunes IK branches from this batch size on
+
 
 @dataclass(frozen=True)
 class CostWeights:
@@ -223,7 +225,7 @@ class ArmConstraints:
         hand_joints: torch.Tensor | None = None,
         num_ik_solutions: int | None = None,
         gradient: bool = True,
-        prune_branches: bool = True,
+        prune_branches: bool | None = None,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
@@ -231,11 +233,15 @@ class ArmConstraints:
         reference for the IK solver (2*pi shifts, warm starts); defaults to q_cur, else home.
         hand_joints (B, h): for the hand's spheres; the open pose if None.
         prune_branches: compute the arm's clearance only for branches that can be q*
-        (_pruned_arm_clearance; the same g, q* and grad g). Off in the compiled evaluation,
-        whose data-dependent row selection would split the graph.
+        (_pruned_arm_clearance; the same g, q* and grad g). None: from PRUNE_MIN_POSES poses
+        on, where the skipped clearances outweigh the extra kernel calls (guided sampling in
+        S1, UR5: 40 candidates 4 % slower pruned, 200 even, 1000 15 % faster). Off in the
+        compiled evaluation, whose data-dependent row selection would split the graph.
         """
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
+        if prune_branches is None:
+            prune_branches = B >= PRUNE_MIN_POSES
         lam_c = weights.lambda_c.to(dtype).expand(B)
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
