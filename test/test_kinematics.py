@@ -119,7 +119,7 @@ def test_compiled_forward_equals_forward():
     assert torch.allclose(a.R, b.R, atol=1e-12) and torch.allclose(a.p, b.p, atol=1e-12)
     # batched sphere centres go through their own compiled function
     centres = hand.sphere_centres(q)
-    assert hand._compiled_centres not in (None, False)
+    assert hand._compiled_centres.compiled
     torch.testing.assert_close(centres, hand.spheres.world_centres(a), rtol=0, atol=1e-12)
     # the open pose's centres are cached, and a copy is handed out
     c = hand.sphere_centres(None)

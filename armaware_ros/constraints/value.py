@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints import costs
 from armaware_ros.constraints.clearance import GroupedClearance
 from armaware_ros.constraints.fused_clearance import FusedClearance
@@ -104,6 +105,12 @@ class ArmConstraint:
         self.stage_seconds: dict[str, float] | None = None  # set to {} to accumulate time per stage
         self.spheres = RobotSpheres(arm)
         self.kernel = GroupedClearance(self.spheres) if clearance == "grouped" else FusedClearance(self.spheres)
+        # The fused path compiles anyway: the FK (about 1.2 ms of eager dispatch per call for the
+        # UR5, three or four calls per evaluation) and the SDF gradient at the closest spheres
+        # (1000 points in six obstacles: 2.8 -> 0.75 ms) are compiled with it.
+        self._fk = arm.tree.compiled_forward if clearance == "fused" else arm.fk
+        self._sdf_gradient = (CompiledFunction(scene.distance_and_gradient, "the scene SDF gradient")
+                              if clearance == "fused" else scene.distance_and_gradient)
 
     @contextmanager
     def _stage(self, name: str):
@@ -140,7 +147,7 @@ class ArmConstraint:
         differentiable in x and q."""
         w = self.weights
         with self._stage("fk_jacobian"):
-            fk = self.arm.fk(q)
+            fk = self._fk(q)
         wf = self.arm.wrist_frame
         e, one_minus_cos = costs.reach_error(fk.R[..., wf, :, :], fk.p[..., wf, :], x.unsqueeze(1))
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
@@ -178,7 +185,7 @@ class ArmConstraint:
         approx = torch.arange(B * K) if exact_branch is None else (~exact_branch).reshape(-1).nonzero().flatten()
         if approx.numel():
             with self._stage("fk_jacobian"):
-                fk_a = self.arm.fk(flat_q[approx])
+                fk_a = self._fk(flat_q[approx])
             e[approx], one_minus_cos[approx] = costs.reach_error(fk_a.R[:, wf], fk_a.p[:, wf], x[approx // K])
         e, one_minus_cos = e.view(B, K, 6), one_minus_cos.view(B, K)
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
@@ -190,7 +197,7 @@ class ArmConstraint:
         first = select.argmin(dim=1)
         rows = torch.arange(B) * K + first
         with self._stage("fk_jacobian"):
-            fk_first = self.arm.fk(flat_q[rows])
+            fk_first = self._fk(flat_q[rows])
         with self._stage("sdf"):
             d0, s0 = self._clearance_rows(fk_first, hand_local, rows, K)
         f0 = base.gather(1, first[:, None]).squeeze(1) + lc[:, 0] * (1.0 - w.alpha) * costs.collision_cost(
@@ -204,7 +211,7 @@ class ArmConstraint:
         fk_rows = (rows, fk_first)
         if more.numel():
             with self._stage("fk_jacobian"):
-                fk_more = self.arm.fk(flat_q[more])
+                fk_more = self._fk(flat_q[more])
             with self._stage("sdf"):
                 d[more], arg[more] = self._clearance_rows(fk_more, hand_local, more, K)
             fk_rows = (torch.cat([rows, more]), type(fk_first)(torch.cat([fk_first.R, fk_more.R]),
@@ -274,7 +281,7 @@ class ArmConstraint:
         tree = self.arm.tree
         with self._stage("fk_jacobian"):
             if fk is None:
-                fk = tree.forward(q_star)
+                fk = self._fk(q_star)
             J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
             centre = self.spheres.sphere_centre(fk, hand_local, sphere)
             frame = self.spheres.frame[sphere]
@@ -285,7 +292,7 @@ class ArmConstraint:
         df_dx = -lc * w.alpha * We
         # Collision: the clearance is that of the closest sphere; its centre moves with J_p.
         with self._stage("sdf"):
-            _, normal = self.scene.distance_and_gradient(centre)
+            _, normal = self._sdf_gradient(centre)
         # At the cap the clearance is constant: no collision gradient (its true size is < e^-20).
         slope = torch.where(d_star < w.cap, costs.collision_cost_slope(d_star, w.kappa), 0.0)
         df_dq = (

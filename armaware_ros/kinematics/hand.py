@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.kinematics.pose_checks import check_joints
 from armaware_ros.kinematics.spheres import SphereModel, load_sphere_model
 from armaware_ros.kinematics.tree import KinematicTree
 from armaware_ros.kinematics.urdf import load_urdf
-
-log = logging.getLogger(__name__)
 
 
 class HandModel:
@@ -30,7 +28,7 @@ class HandModel:
         self.sphere_file = (config_file.parent / config["spheres"]).resolve()
         self.spheres: SphereModel = load_sphere_model(self.sphere_file, self.tree.frame_names)
         self._open_centres: dict[torch.dtype, torch.Tensor] = {}
-        self._compiled_centres = None  # None (not yet), the compiled _centres, or False (compiling failed)
+        self._compiled_centres = CompiledFunction(self._centres, "the hand's sphere centres")
 
     @property
     def dof(self) -> int:
@@ -51,15 +49,7 @@ class HandModel:
         check_joints(q_hand, self.dof, "hand joints")
         if q_hand.dim() == 1:
             return self._centres(q_hand)
-        if self._compiled_centres is None:
-            self._compiled_centres = torch.compile(self._centres, dynamic=True)
-        if self._compiled_centres is not False:
-            try:
-                return self._compiled_centres(q_hand)
-            except Exception as error:  # no C++ compiler, unsupported op
-                log.warning("compiling the hand's sphere centres failed (%s); using them uncompiled", error)
-                self._compiled_centres = False
-        return self._centres(q_hand)
+        return self._compiled_centres(q_hand)
 
     def _centres(self, q_hand: torch.Tensor) -> torch.Tensor:
         return self.spheres.world_centres(self.tree.forward(q_hand))

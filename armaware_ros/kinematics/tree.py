@@ -9,15 +9,13 @@ Jacobians of the sphere model need.
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.kinematics.urdf import MOVABLE_JOINT_TYPES, Joint, Urdf
-
-log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -96,7 +94,7 @@ class KinematicTree:
                 ancestors[f, self._q[f]] = True
         self.ancestors = torch.tensor(ancestors)
         self._cache: dict[tuple, tuple] = {}
-        self._compiled = None  # compiled_forward: None (not yet), the compiled function, or False
+        self._compiled = CompiledFunction(self.forward, "the forward kinematics")
 
     @property
     def dof(self) -> int:
@@ -153,15 +151,7 @@ class KinematicTree:
         overhead that dominates small batches (the hand's 21 frames for 40 candidates: 2.7 ->
         0.8 ms). Compiles on first use (10-30 s here, cached on disk by torch); if compiling
         fails, warns once and stays with `forward`."""
-        if self._compiled is None:
-            self._compiled = torch.compile(self.forward, dynamic=True)
-        if self._compiled is not False:
-            try:
-                return self._compiled(q)
-            except Exception as error:  # no C++ compiler, unsupported op
-                log.warning("compiling the forward kinematics failed (%s); using it uncompiled", error)
-                self._compiled = False
-        return self.forward(q)
+        return self._compiled(q)
 
     def joint_axes(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
         """World axis z (..., dof, 3) and a point o (..., dof, 3) on each joint axis."""
