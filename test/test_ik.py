@@ -98,6 +98,18 @@ def test_ur5_q_ref_picks_the_nearer_two_pi_representative(ur5):
     assert ((sol.q - q_ref[:, None]).abs().amax(-1) < 1e-6).any()
 
 
+
+def test_ur5_compiled_solver_gives_the_eager_solutions(ur5):
+    """ArmModel.ik(compiled=True), used by the constraint library's fused path: the same
+    branches, flags and angles (float64: to 1e-9), reachable and unreachable poses alike."""
+    x = ur5.wrist_pose(random_q(ur5, 64))
+    x[:16, :3, 3] *= 2.0  # out of reach
+    eager, compiled = ur5.ik(x, q_ref=ur5.home), ur5.ik(x, q_ref=ur5.home, compiled=True)
+    assert ur5.ik_solver._compiled_solve.compiled
+    assert torch.equal(eager.exact, compiled.exact) and torch.equal(eager.within_limits, compiled.within_limits)
+    torch.testing.assert_close(compiled.q, eager.q, rtol=0, atol=1e-9)
+    assert not eager.exact[:16].all() and eager.exact[16:].any()
+
 def test_panda_solutions_reproduce_the_pose_and_flag_limits(panda):
     q = random_q(panda, 400)
     x = panda.wrist_pose(q)

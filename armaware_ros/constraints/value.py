@@ -106,9 +106,11 @@ class ArmConstraint:
         self.spheres = RobotSpheres(arm)
         self.kernel = GroupedClearance(self.spheres) if clearance == "grouped" else FusedClearance(self.spheres)
         # The fused path compiles anyway: the FK (about 1.2 ms of eager dispatch per call for the
-        # UR5, three or four calls per evaluation) and the SDF gradient at the closest spheres
-        # (1000 points in six obstacles: 2.8 -> 0.75 ms) are compiled with it.
-        self._fk = arm.tree.compiled_forward if clearance == "fused" else arm.fk
+        # UR5, three or four calls per evaluation), the UR closed-form IK (4.5 -> 2.9 ms) and the
+        # SDF gradient at the closest spheres (1000 points in six obstacles: 2.8 -> 0.75 ms) are
+        # compiled with it.
+        self._compiled = clearance == "fused"
+        self._fk = arm.tree.compiled_forward if self._compiled else arm.fk
         self._sdf_gradient = (CompiledFunction(scene.distance_and_gradient, "the scene SDF gradient")
                               if clearance == "fused" else scene.distance_and_gradient)
 
@@ -243,7 +245,7 @@ class ArmConstraint:
         hand_local = self.spheres.hand_centres(q_hand, dtype)
         if solutions is None:
             with self._stage("ik"):
-                solutions = self.arm.ik(x, q_ref=q_cur)
+                solutions = self.arm.ik(x, q_ref=q_cur, compiled=self._compiled)
         # q*: prefer configurations inside the joint limits.
         penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
                               torch.inf, 0.0).to(dtype)

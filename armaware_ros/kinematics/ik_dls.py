@@ -41,7 +41,7 @@ class DampedLeastSquaresIk:
         return fk.R[..., f, :, :], fk.p[..., f, :], tree.point_jacobian(fk, f, fk.p[..., f, :])
 
     def solve(self, T_flange: torch.Tensor, q_ref: torch.Tensor | None = None,
-              warm_start: IkSolutions | None = None) -> IkSolutions:
+              warm_start: IkSolutions | None = None, compiled: bool = False) -> IkSolutions:
         B, dtype = T_flange.shape[0], T_flange.dtype
         K, n = self.num_solutions, self.arm.dof
         if warm_start is not None:

@@ -74,8 +74,10 @@ class PandaAnalyticIk:
         self.u = self.O_R[3].T @ (s3 - self.O_t[3])
         self.w4 = self.O_t[4].clone()
 
-    def solve(self, T_flange: torch.Tensor, q_ref: torch.Tensor | None = None, warm_start=None) -> IkSolutions:
-        """Flange poses (B, 4, 4) -> q7_samples x branches solutions; warm_start is ignored (closed form)."""
+    def solve(self, T_flange: torch.Tensor, q_ref: torch.Tensor | None = None, warm_start=None,
+              compiled: bool = False) -> IkSolutions:
+        """Flange poses (B, 4, 4) -> q7_samples x branches solutions; warm_start is ignored (closed
+        form), and so is compiled (compiling it saved 3 of 15 ms for 54 s of compilation)."""
         q7 = self.q7_grid.to(T_flange.dtype).expand(T_flange.shape[0], self.q7_samples)
         return self.solve_with_q7(T_flange, q7)
 

@@ -15,22 +15,25 @@ def check_poses(T: torch.Tensor, what: str = "poses") -> None:
         raise ValueError(f"{what}: expected shape (B, 4, 4), got {tuple(T.shape)}")
     if T.shape[0] == 0:
         raise ValueError(f"{what}: empty batch (B = 0)")
-    bad = ~torch.isfinite(T).flatten(1).all(dim=1)
-    if bad.any():
-        raise ValueError(f"{what}: {int(bad.sum())} pose(s) contain NaN or inf, first at index "
-                         f"{int(bad.nonzero()[0])}")
+    # Every test first, then one synchronizing `any`: this check runs on every IK call.
+    not_finite = ~torch.isfinite(T).flatten(1).all(dim=1)
     R = T[:, :3, :3]
     eye = torch.eye(3, dtype=T.dtype, device=T.device)
     err = (R.transpose(-1, -2) @ R - eye).abs().flatten(1).amax(dim=1)
-    det = torch.linalg.det(R)
-    bad = (err > ORTHONORMAL_TOL) | (det < 0)
-    if bad.any():
-        i = int(bad.nonzero()[0])
-        raise ValueError(f"{what}: {int(bad.sum())} rotation(s) are not orthonormal with det +1 "
-                         f"(first at index {i}: |R^T R - I| = {float(err[i]):.2e}, det = {float(det[i]):.3f})")
+    det = (torch.linalg.cross(R[:, :, 0], R[:, :, 1]) * R[:, :, 2]).sum(-1)  # triple product of the columns
+    not_rotation = (err > ORTHONORMAL_TOL) | (det < 0)
     bottom = torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=T.dtype, device=T.device)
-    if ((T[:, 3, :] - bottom).abs() > 1e-9).any():
-        raise ValueError(f"{what}: last row of a homogeneous transform must be [0, 0, 0, 1]")
+    bad_bottom = (T[:, 3, :] - bottom).abs().amax(dim=1) > 1e-9
+    if not bool((not_finite | not_rotation | bad_bottom).any()):
+        return
+    if not_finite.any():
+        raise ValueError(f"{what}: {int(not_finite.sum())} pose(s) contain NaN or inf, first at index "
+                         f"{int(not_finite.nonzero()[0])}")
+    if not_rotation.any():
+        i = int(not_rotation.nonzero()[0])
+        raise ValueError(f"{what}: {int(not_rotation.sum())} rotation(s) are not orthonormal with det +1 "
+                         f"(first at index {i}: |R^T R - I| = {float(err[i]):.2e}, det = {float(det[i]):.3f})")
+    raise ValueError(f"{what}: last row of a homogeneous transform must be [0, 0, 0, 1]")
 
 
 def check_joints(q: torch.Tensor, dof: int, what: str = "joint configuration") -> None:
