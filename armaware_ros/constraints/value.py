@@ -245,7 +245,7 @@ class ArmConstraint:
         hand_local = self.spheres.hand_centres(q_hand, dtype)
         if solutions is None:
             with self._stage("ik"):
-                solutions = self.arm.ik(x, q_ref=q_cur, compiled=self._compiled)
+                solutions = self.arm.ik(x, q_ref=q_cur, compiled=self._compiled, check=False)
         # q*: prefer configurations inside the joint limits.
         penalty = torch.where(solutions.within_limits.any(dim=1, keepdim=True) & ~solutions.within_limits,
                               torch.inf, 0.0).to(dtype)
@@ -284,10 +284,11 @@ class ArmConstraint:
         with self._stage("fk_jacobian"):
             if fk is None:
                 fk = self._fk(q_star)
-            J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame])  # (B, 6, n)
+            axes = tree.joint_axes(fk)
+            J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame], axes)  # (B, 6, n)
             centre = self.spheres.sphere_centre(fk, hand_local, sphere)
             frame = self.spheres.frame[sphere]
-            J_p = tree.point_jacobian(fk, frame, centre)[:, :3, :]  # (B, 3, n)
+            J_p = tree.point_jacobian(fk, frame, centre, axes)[:, :3, :]  # (B, 3, n)
         W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)
         We = e_star * W
         lc = lambda_c[:, None]

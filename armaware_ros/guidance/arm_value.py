@@ -312,7 +312,8 @@ class ArmConstraints:
 
         # Closed-form gradient at q* (one branch per candidate).
         fk_star = FkResult(_gather(fk.R, branch), _gather(fk.p, branch))
-        J = arm.tree.point_jacobian(fk_star, wf, fk_star.p[..., wf, :])  # (B, 6, n)
+        axes = arm.tree.joint_axes(fk_star)
+        J = arm.tree.point_jacobian(fk_star, wf, fk_star.p[..., wf, :], axes)  # (B, 6, n)
         # Hard terms per unit lambda_c; the soft term carries lambda_s.
         dfdx = torch.zeros(B, 6, dtype=dtype)
         dfdq = torch.zeros(B, arm.dof, dtype=dtype)
@@ -338,7 +339,7 @@ class ArmConstraints:
             else:
                 point = c_arm
             _, normal, _ = self.scene.query(point, grad=True)
-            Jp = arm.tree.point_jacobian(fk_star, frame, c_arm)[:, :3, :]  # (B, 3, n)
+            Jp = arm.tree.point_jacobian(fk_star, frame, c_arm, axes)[:, :3, :]  # (B, 3, n)
             g_arm = (Jp.transpose(-1, -2) @ normal.unsqueeze(-1)).squeeze(-1)
             dfdq = dfdq + torch.where(arm_closest[:, None], scale[:, None] * g_arm, torch.zeros_like(g_arm))
             if self.use_hand_spheres:

@@ -86,15 +86,17 @@ class ArmModel:
         return self.tree.point_jacobian(fk, self.wrist_frame, fk.p[..., self.wrist_frame, :])
 
     def ik(self, x: torch.Tensor, q_ref: torch.Tensor | None = None,
-           warm_start: IkSolutions | None = None, compiled: bool = False) -> IkSolutions:
+           warm_start: IkSolutions | None = None, compiled: bool = False, check: bool = True) -> IkSolutions:
         """IK solution set for wrist poses x (B, 4, 4) in the arm base frame.
 
         q_ref (B, dof) or (dof,): joints that span more than 2*pi are shifted by 2*pi toward
         it, and the numeric solver seeds one branch with it. warm_start: the previous call's
         solution set, which the numeric solver starts from (closed-form solvers ignore it).
-        compiled: the UR closed form through torch.compile (the others ignore it).
+        compiled: the UR closed form through torch.compile (the others ignore it). check=False
+        skips the validation of x for callers that have just done it.
         """
-        check_poses(x, "wrist poses")
+        if check:
+            check_poses(x, "wrist poses")
         if q_ref is not None:
             check_joints(q_ref, self.dof, "q_ref")
             q_ref = q_ref.to(x).expand(x.shape[0], self.dof)

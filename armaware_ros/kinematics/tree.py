@@ -95,6 +95,7 @@ class KinematicTree:
         self.ancestors = torch.tensor(ancestors)
         self._cache: dict[tuple, tuple] = {}
         self._compiled = CompiledFunction(self.forward, "the forward kinematics")
+        self._prismatic_joints: torch.Tensor | None = None  # (dof,) bool, built on first use
 
     @property
     def dof(self) -> int:
@@ -160,16 +161,20 @@ class KinematicTree:
         z = (fk.R[..., idx, :, :] @ axis[idx].unsqueeze(-1)).squeeze(-1)
         return z, fk.p[..., idx, :]
 
-    def point_jacobian(self, fk: FkResult, frame: torch.Tensor | int, point: torch.Tensor) -> torch.Tensor:
+    def point_jacobian(self, fk: FkResult, frame: torch.Tensor | int, point: torch.Tensor,
+                       axes: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
         """Geometric Jacobian (..., 6, dof) of a world point rigidly attached to `frame`.
 
         Rows: linear velocity of the point (3), then angular velocity of the frame (3), both
         in the root frame. `frame` is an int or a per-sample index tensor of shape (...).
+        axes: joint_axes(fk), when several Jacobians are taken at the same configurations.
         """
         _, _, _, _, _, ancestors = self._constants(fk.R.dtype, fk.R.device)
-        z, o = self.joint_axes(fk)
+        z, o = self.joint_axes(fk) if axes is None else axes
         mask = ancestors[frame].to(fk.R.dtype)  # (..., dof)
-        prismatic = torch.tensor([self._prismatic[f] for f in self.joint_frame], device=fk.R.device)
+        if self._prismatic_joints is None:
+            self._prismatic_joints = torch.tensor([self._prismatic[f] for f in self.joint_frame])
+        prismatic = self._prismatic_joints.to(fk.R.device)
         lin = torch.where(prismatic[:, None], z, torch.linalg.cross(z, point.unsqueeze(-2) - o))
         ang = torch.where(prismatic[:, None], torch.zeros_like(z), z)
         return torch.cat([lin, ang], dim=-1).transpose(-1, -2) * mask.unsqueeze(-2)
