@@ -50,7 +50,9 @@ fit_to_cloud: true
 # The fit sees the cloud, not the scene: its backoff or a closing finger can touch an obstacle
 # (220 objects: guided FR 2-5 points lower, GSR 14-15 higher, docs/results.md). true: keep the fit
 # only where it does not turn a sphere / IK-feasible grasp infeasible (one more constraint
-# evaluation). Measured on 30 objects of S2 only (docs/results.md), hence not the default yet.
+# evaluation). 220 objects of S1-S3, every method with it: guided FR +2.4 to +6.4 points, GSR ratio
+# to RS 0.93-0.96, FR ratios unchanged (docs/results.md); off here so that the main tables stay the
+# defaults' tables (B, R and the Panda scenes were not rerun with it). grasp_server turns it on.
 fit_keeps_feasibility: false
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
