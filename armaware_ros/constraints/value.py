@@ -112,7 +112,7 @@ class ArmConstraint:
         self._compiled = clearance == "fused"
         self._fk = arm.tree.compiled_forward if self._compiled else arm.fk
         self._sdf_gradient = (CompiledFunction(scene.distance_and_gradient, "the scene SDF gradient")
-                              if clearance == "fused" else scene.distance_and_gradient)
+                              if self._compiled else scene.distance_and_gradient)
 
     @contextmanager
     def _stage(self, name: str):

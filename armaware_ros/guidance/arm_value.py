@@ -158,10 +158,19 @@ class ArmConstraints:
     def arm_clearance(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
         """fk with batch (B, K) -> smallest clearance over the moving arm spheres (B, K) and the
         sphere attaining it, from the fused kernel in float32 (see sphere_distance)."""
-        B, K, F = fk.R.shape[:3]
-        d, s = self._kernel(self.scene, fk.R.reshape(B * K, F, 3, 3).float(), fk.p.reshape(B * K, F, 3).float(),
-                            self._frame, self._centre[None].float(), self._radius.float())
-        return d.to(fk.R.dtype).view(B, K), s.view(B, K)
+        B, K, F_ = fk.R.shape[:3]
+        d, s = self._sphere_clearance(fk.R.reshape(B * K, F_, 3, 3), fk.p.reshape(B * K, F_, 3))
+        return d.view(B, K), s.view(B, K)
+
+    def _sphere_clearance(self, R: torch.Tensor, p: torch.Tensor, spheres: torch.Tensor | None = None
+                          ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Frames R (N, F, 3, 3), p (N, F, 3) -> smallest clearance (N,) in R's dtype over the moving
+        arm spheres (or the subset `spheres`, indices into them) and the sphere attaining it."""
+        frame, centre, radius = self._frame, self._centre, self._radius
+        if spheres is not None:
+            frame, centre, radius = frame[spheres], centre[spheres], radius[spheres]
+        d, s = self._kernel(self.scene, R.float(), p.float(), frame, centre[None].float(), radius.float())
+        return d.to(R.dtype), s
 
     def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs) -> tuple[torch.Tensor, torch.Tensor]:
         """arm_clearance for the branches that can be q* only; for the others an upper bound.
@@ -173,16 +182,13 @@ class ArmConstraints:
         evaluated first; a branch whose bound exceeds that branch's f cannot be the argmin and
         keeps its bound, so its f stays above the minimum. g, q* and grad g are those of the
         full evaluation. UR5, 1000 candidates in S1: about half the branches are evaluated."""
-        B, K = fk.R.shape[:2]
-        F_ = fk.R.shape[2]
-        sub = self._subset
-        d_sub, _ = self._kernel(self.scene, fk.R.reshape(B * K, F_, 3, 3).float(), fk.p.reshape(B * K, F_, 3).float(),
-                                self._frame[sub], self._centre[sub][None].float(), self._radius[sub].float())
-        d_bound = torch.minimum(d_sub.to(fk.R.dtype).view(B, K), d_hand[:, None])
+        B, K, F_ = fk.R.shape[:3]
+        d_sub, _ = self._sphere_clearance(fk.R.reshape(B * K, F_, 3, 3), fk.p.reshape(B * K, F_, 3), self._subset)
+        d_bound = torch.minimum(d_sub.view(B, K), d_hand[:, None])
         bound = costs(d_bound)[0]
         first = bound.argmin(dim=1)
         rows = torch.arange(B) * K + first
-        d_arm = d_sub.to(fk.R.dtype)  # the bound stands for the branches that are not evaluated
+        d_arm = d_sub.clone()  # the bound stands for the branches that are not evaluated
         s_arm = torch.zeros(B * K, dtype=torch.long)
         d_arm[rows], s_arm[rows] = self._arm_clearance_rows(fk, rows)
         f_first = costs(torch.minimum(d_arm.view(B, K), d_bound))[0].gather(1, first[:, None])
@@ -196,10 +202,7 @@ class ArmConstraints:
     def _arm_clearance_rows(self, fk: FkResult, rows: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """arm_clearance of the flattened (B * K) configurations `rows`."""
         F_ = fk.R.shape[2]
-        R = fk.R.reshape(-1, F_, 3, 3)[rows].float()
-        p = fk.p.reshape(-1, F_, 3)[rows].float()
-        d, s = self._kernel(self.scene, R, p, self._frame, self._centre[None].float(), self._radius.float())
-        return d.to(fk.R.dtype), s
+        return self._sphere_clearance(fk.R.reshape(-1, F_, 3, 3)[rows], fk.p.reshape(-1, F_, 3)[rows])
 
     def hand_clearance(self, x: torch.Tensor, local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere;
