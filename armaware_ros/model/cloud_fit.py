@@ -14,17 +14,15 @@ nothing visible closes no further than the regressor's target.
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.kinematics.tree import KinematicTree
 from armaware_ros.kinematics.urdf import load_urdf
 from armaware_ros.sim.hand_model import HandConfig, load_hand_config
-
-log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -81,7 +79,7 @@ def fit_depths(tree: KinematicTree, T, q, frame, R, t, half, radius, px, py, pz,
     return cloud, support_z - (ps[..., 2] - reach_down)
 
 
-_compiled_depths = None
+_compiled_depths = CompiledFunction(fit_depths, "the cloud fit")  # one compilation per process
 
 
 class HandCloudFit:
@@ -133,16 +131,7 @@ class HandCloudFit:
         self._palm_normal = torch.tensor(self.config.palm_normal / np.linalg.norm(self.config.palm_normal))
 
     def _depths(self, *args) -> tuple[torch.Tensor, torch.Tensor]:
-        global _compiled_depths
-        if self._compile:
-            if _compiled_depths is None:
-                _compiled_depths = torch.compile(fit_depths, dynamic=True)
-            try:
-                return _compiled_depths(self.tree, *args)
-            except Exception as error:  # no C++ compiler: the same function, uncompiled
-                log.warning("compiling the cloud fit failed (%s); using it uncompiled", error)
-                self._compile = False
-        return fit_depths(self.tree, *args)
+        return (_compiled_depths if self._compile else fit_depths)(self.tree, *args)
 
     def depth(self, wrist_poses: torch.Tensor, joints: torch.Tensor, points: torch.Tensor,
               support_z: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
