@@ -27,6 +27,7 @@ from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.ik_solutions import IkSolutions
+from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
 from armaware_ros.scene.scene import Scene
 
@@ -107,12 +108,11 @@ class ArmConstraint:
         self.kernel = GroupedClearance(self.spheres) if clearance == "grouped" else FusedClearance(self.spheres)
         # The fused path compiles anyway: the FK (about 1.2 ms of eager dispatch per call for the
         # UR5, three or four calls per evaluation), the UR closed-form IK (4.5 -> 2.9 ms) and the
-        # SDF gradient at the closest spheres (1000 points in six obstacles: 2.8 -> 0.75 ms) are
-        # compiled with it.
+        # gradient after the FK (Jacobians, SDF normal, solve) are compiled with it.
         self._compiled = clearance == "fused"
         self._fk = arm.tree.compiled_forward if self._compiled else arm.fk
-        self._sdf_gradient = (CompiledFunction(scene.distance_and_gradient, "the scene SDF gradient")
-                              if self._compiled else scene.distance_and_gradient)
+        self._gradient_at = (CompiledFunction(self._gradient_from_fk, "the constraint gradient")
+                             if self._compiled else self._gradient_from_fk)
 
     @contextmanager
     def _stage(self, name: str):
@@ -279,23 +279,28 @@ class ArmConstraint:
 
     def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c, fk=None) -> torch.Tensor:
         """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6); fk: FK of q_star if known."""
-        w = self.weights
-        tree = self.arm.tree
         with self._stage("fk_jacobian"):
             if fk is None:
                 fk = self._fk(q_star)
-            axes = tree.joint_axes(fk)
-            J = tree.point_jacobian(fk, self.arm.wrist_frame, fk.p[:, self.arm.wrist_frame], axes)  # (B, 6, n)
-            centre = self.spheres.sphere_centre(fk, hand_local, sphere)
-            frame = self.spheres.frame[sphere]
-            J_p = tree.point_jacobian(fk, frame, centre, axes)[:, :3, :]  # (B, 3, n)
-        W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=x.dtype)
+        # Jacobians, the SDF normal at the closest sphere and the damped solve: about 40 small
+        # operations, one compiled function on the fused path (stage "gradient").
+        with self._stage("gradient"):
+            return self._gradient_at(fk.R, fk.p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur)
+
+    def _gradient_from_fk(self, R, p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur) -> torch.Tensor:
+        w = self.weights
+        tree = self.arm.tree
+        fk = FkResult(R, p)
+        axes = tree.joint_axes(fk)
+        J = tree.point_jacobian(fk, self.arm.wrist_frame, p[:, self.arm.wrist_frame], axes)  # (B, 6, n)
+        centre = self.spheres.sphere_centre(fk, hand_local, sphere)
+        J_p = tree.point_jacobian(fk, self.spheres.frame[sphere], centre, axes)[:, :3, :]  # (B, 3, n)
+        W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=R.dtype)
         We = e_star * W
         lc = lambda_c[:, None]
         df_dx = -lc * w.alpha * We
         # Collision: the clearance is that of the closest sphere; its centre moves with J_p.
-        with self._stage("sdf"):
-            _, normal = self._sdf_gradient(centre)
+        _, normal = self.scene.distance_and_gradient(centre)
         # At the cap the clearance is constant: no collision gradient (its true size is < e^-20).
         slope = torch.where(d_star < w.cap, costs.collision_cost_slope(d_star, w.kappa), 0.0)
         df_dq = (
@@ -304,5 +309,5 @@ class ArmConstraint:
             + w.lambda_s * (q_star - q_cur)
         )
         n = self.arm.dof
-        JtJ = J.transpose(1, 2) @ J + (w.lambda_q**2) * torch.eye(n, dtype=x.dtype)
+        JtJ = J.transpose(1, 2) @ J + (w.lambda_q**2) * torch.eye(n, dtype=R.dtype)
         return df_dx + (J @ torch.linalg.solve(JtJ, df_dq.unsqueeze(-1))).squeeze(-1)

@@ -9,6 +9,7 @@ Jacobians of the sphere model need.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,16 @@ class FkResult:
         T[..., :3, 3] = p
         T[..., 3, 3] = 1.0
         return T
+
+
+def _mat_mat(A: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
+    """A @ B for (..., 3, 3) as a broadcast product and sum: torch.compile fuses it with its
+    neighbours, where a matmul is a separate library call (about 20 us each on this CPU)."""
+    return (A.unsqueeze(-1) * B.unsqueeze(-3)).sum(-2)
+
+
+def _mat_vec(A: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    return (A * v.unsqueeze(-2)).sum(-1)
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -94,7 +105,7 @@ class KinematicTree:
                 ancestors[f, self._q[f]] = True
         self.ancestors = torch.tensor(ancestors)
         self._cache: dict[tuple, tuple] = {}
-        self._compiled = CompiledFunction(self.forward, "the forward kinematics")
+        self._compiled = CompiledFunction(functools.partial(self.forward, fusible=True), "the forward kinematics")
         self._prismatic_joints: torch.Tensor | None = None  # (dof,) bool, built on first use
 
     @property
@@ -116,23 +127,27 @@ class KinematicTree:
             )
         return self._cache[key]
 
-    def forward(self, q: torch.Tensor) -> FkResult:
-        """q (..., dof) -> FkResult with R (..., F, 3, 3), p (..., F, 3) in the root frame."""
+    def forward(self, q: torch.Tensor, fusible: bool = False) -> FkResult:
+        """q (..., dof) -> FkResult with R (..., F, 3, 3), p (..., F, 3) in the root frame.
+
+        fusible: 3x3 products as elementwise sums (for torch.compile; slower eager, and equal to
+        the matmul form to float rounding, not bit for bit)."""
         if q.shape[-1] != self.dof:
             raise ValueError(f"expected {self.dof} joint values, got shape {tuple(q.shape)}")
         oR, ot, axis, K, K2, _ = self._constants(q.dtype, q.device)
         batch = q.shape[:-1]
+        mm = _mat_mat if fusible else torch.matmul
         eye = torch.eye(3, dtype=q.dtype, device=q.device).expand(*batch, 3, 3)
         Rs, ps = [eye], [torch.zeros(*batch, 3, dtype=q.dtype, device=q.device)]
         for f in range(1, len(self.frame_names)):
             Rp, pp = Rs[self._parent[f]], ps[self._parent[f]]
-            R = Rp if self._origin_identity[f] else Rp @ oR[f]
-            p = pp + (Rp @ ot[f].unsqueeze(-1)).squeeze(-1)
+            R = Rp if self._origin_identity[f] else mm(Rp, oR[f])
+            p = pp + (_mat_vec(Rp, ot[f]) if fusible else (Rp @ ot[f].unsqueeze(-1)).squeeze(-1))
             qi = self._q[f]
             if qi >= 0:
                 angle = q[..., qi, None, None]
                 if self._prismatic[f]:
-                    p = p + angle[..., 0] * (R @ axis[f].unsqueeze(-1)).squeeze(-1)
+                    p = p + angle[..., 0] * (_mat_vec(R, axis[f]) if fusible else (R @ axis[f].unsqueeze(-1)).squeeze(-1))
                 elif self._column_pair[f] is not None:
                     # R Rot_k(t): columns i, j turn by t about column k (sign: axis direction).
                     i, j, sign = self._column_pair[f]
@@ -142,7 +157,7 @@ class KinematicTree:
                     cols[i], cols[j] = c * ci + s * cj, c * cj - s * ci
                     R = torch.stack(cols, dim=-1)
                 else:
-                    R = R @ (eye + torch.sin(angle) * K[f] + (1.0 - torch.cos(angle)) * K2[f])
+                    R = mm(R, eye + torch.sin(angle) * K[f] + (1.0 - torch.cos(angle)) * K2[f])
             Rs.append(R)
             ps.append(p)
         return FkResult(torch.stack(Rs, dim=-3), torch.stack(ps, dim=-2))
