@@ -27,8 +27,8 @@ from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.ik_solutions import IkSolutions
-from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
+from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.scene import Scene
 
 

@@ -46,6 +46,10 @@ def _mat_vec(A: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     return (A * v.unsqueeze(-2)).sum(-1)
 
 
+def _matmul_vec(A: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    return (A @ v.unsqueeze(-1)).squeeze(-1)
+
+
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -136,18 +140,18 @@ class KinematicTree:
             raise ValueError(f"expected {self.dof} joint values, got shape {tuple(q.shape)}")
         oR, ot, axis, K, K2, _ = self._constants(q.dtype, q.device)
         batch = q.shape[:-1]
-        mm = _mat_mat if fusible else torch.matmul
+        mm, mv = (_mat_mat, _mat_vec) if fusible else (torch.matmul, _matmul_vec)
         eye = torch.eye(3, dtype=q.dtype, device=q.device).expand(*batch, 3, 3)
         Rs, ps = [eye], [torch.zeros(*batch, 3, dtype=q.dtype, device=q.device)]
         for f in range(1, len(self.frame_names)):
             Rp, pp = Rs[self._parent[f]], ps[self._parent[f]]
             R = Rp if self._origin_identity[f] else mm(Rp, oR[f])
-            p = pp + (_mat_vec(Rp, ot[f]) if fusible else (Rp @ ot[f].unsqueeze(-1)).squeeze(-1))
+            p = pp + mv(Rp, ot[f])
             qi = self._q[f]
             if qi >= 0:
                 angle = q[..., qi, None, None]
                 if self._prismatic[f]:
-                    p = p + angle[..., 0] * (_mat_vec(R, axis[f]) if fusible else (R @ axis[f].unsqueeze(-1)).squeeze(-1))
+                    p = p + angle[..., 0] * mv(R, axis[f])
                 elif self._column_pair[f] is not None:
                     # R Rot_k(t): columns i, j turn by t about column k (sign: axis direction).
                     i, j, sign = self._column_pair[f]
