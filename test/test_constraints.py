@@ -226,9 +226,15 @@ def test_hand_joints_move_the_hand_spheres(constraint):
                               r_closed.clearance.gather(1, r_closed.best[:, None]))
 
 
-def test_bad_constraint_inputs_raise(constraint):
+@pytest.mark.parametrize("kernel", ["grouped", "fused"])
+def test_bad_constraint_inputs_raise(constraint, fused, kernel):
+    constraint = fused if kernel == "fused" else constraint  # the fused path checks poses compiled
     arm = constraint.arm
     x = arm.wrist_pose(arm.home[None])
+    skewed = x.clone()
+    skewed[0, 0, 1] += 0.01
+    with pytest.raises(ValueError, match="not orthonormal"):
+        constraint.evaluate(skewed, arm.home)
     with pytest.raises(ValueError, match="q_cur"):
         constraint.evaluate(x, torch.zeros(arm.dof + 1, dtype=torch.float64))
     with pytest.raises(ValueError, match="NaN or inf"):

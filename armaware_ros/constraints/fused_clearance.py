@@ -61,7 +61,8 @@ class ClearanceKernel:
         self.compile = compile
         self._packed: tuple[Scene, torch.dtype, PackedPrimitives] | None = None
 
-    def _obstacles(self, scene: Scene, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
+    def obstacles(self, scene: Scene, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
+        """The scene's primitive obstacles packed for `sphere_clearance` (cached per scene and dtype)."""
         if self._packed is None or self._packed[0] is not scene or self._packed[1] != dtype:
             self._packed = (scene, dtype, pack(scene.obstacles, dtype))
         return self._packed[2].tensors()
@@ -72,7 +73,7 @@ class ClearanceKernel:
         if any(o.kind == "mesh" for o in scene.obstacles):
             centres = (R[:, frame] @ local.unsqueeze(-1)).squeeze(-1) + p[:, frame]
             return (scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:2]) - radius).min(dim=1)
-        args = (R, p, frame, local, radius, *self._obstacles(scene, R.dtype))
+        args = (R, p, frame, local, radius, *self.obstacles(scene, R.dtype))
         if self.compile:
             try:
                 return _compiled_kernel()(*args)

@@ -58,11 +58,15 @@ class RobotSpheres:
         arm = self.arm_centre.to(dtype).expand(hand_local.shape[0], -1, -1)
         return torch.cat([arm, hand_local], dim=1)
 
-    def sphere_centre(self, fk: FkResult, hand_local: torch.Tensor, sphere: torch.Tensor) -> torch.Tensor:
-        """World centre (B, 3) of sphere[b] for a batch fk (B, ...) of single configurations."""
+    def sphere_centre(self, fk: FkResult, hand_local: torch.Tensor, sphere: torch.Tensor,
+                      fusible: bool = False) -> torch.Tensor:
+        """World centre (B, 3) of sphere[b] for a batch fk (B, ...) of single configurations
+        (fusible: the rotation as an elementwise sum, for torch.compile)."""
         table = self.local_table(hand_local, fk.R.dtype)
         b = torch.arange(sphere.shape[0])
         rows = b if table.shape[0] > 1 else torch.zeros_like(sphere)
         s = sphere.clamp_min(0)
         f = self.frame[s]
+        if fusible:
+            return (fk.R[b, f] * table[rows, s].unsqueeze(-2)).sum(-1) + fk.p[b, f]
         return (fk.R[b, f] @ table[rows, s].unsqueeze(-1)).squeeze(-1) + fk.p[b, f]

@@ -22,7 +22,7 @@ import torch
 from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints import costs
 from armaware_ros.constraints.clearance import GroupedClearance
-from armaware_ros.constraints.fused_clearance import FusedClearance
+from armaware_ros.constraints.fused_clearance import FusedClearance, sphere_clearance
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
@@ -113,6 +113,12 @@ class ArmConstraint:
         self._fk = arm.tree.compiled_forward if self._compiled else arm.fk
         self._gradient_at = (CompiledFunction(self._gradient_from_fk, "the constraint gradient")
                              if self._compiled else self._gradient_from_fk)
+        self._reach_error_of = (CompiledFunction(self._reach_error, "the reach error")
+                                if self._compiled else self._reach_error)
+        # Fused path: the FK of the branches whose clearance is needed and that clearance, one
+        # compiled function (two fewer calls and their glue per evaluation).
+        self._fk_fused_clearance = (CompiledFunction(self._fk_and_fused_clearance, "the FK and the clearance")
+                                    if self._compiled else None)
 
     @contextmanager
     def _stage(self, name: str):
@@ -141,6 +147,36 @@ class ArmConstraint:
         hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
         d, s = self.kernel.query(self.scene, one, hand, self.weights.cap)
         return d[:, 0], s[:, 0]
+
+    def _reach_error(self, q: torch.Tensor, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reach error e (N, 6) and 1 - cos theta (N,) of configurations q (N, dof) for poses x (N, 4, 4)."""
+        fk = self.arm.tree.forward(q, fusible=self._compiled)
+        wf = self.arm.wrist_frame
+        return costs.reach_error(fk.R[:, wf], fk.p[:, wf], x)
+
+    def _fk_and_fused_clearance(self, q: torch.Tensor, hand_local: torch.Tensor, radius: torch.Tensor,
+                                *obstacles: torch.Tensor):
+        """FK of q (N, dof) (R, p) and its capped clearance (N,) with the sphere attaining it (-1 at the cap)."""
+        fk = self.arm.tree.forward(q, fusible=True)
+        table = self.spheres.local_table(hand_local, q.dtype)
+        d, sphere = sphere_clearance(fk.R, fk.p, self.spheres.frame, table, radius, *obstacles)
+        above = d >= self.weights.cap
+        return fk.R, fk.p, torch.where(above, self.weights.cap, d), torch.where(above, -1, sphere)
+
+    def _rows_fk_and_clearance(self, q_rows: torch.Tensor, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
+        """FK (FkResult, batch N) and capped clearance (N,) of the flattened (B * K) configurations
+        `rows`, whose joints are q_rows (N, dof)."""
+        if self._fk_fused_clearance is None:
+            with self._stage("fk_jacobian"):
+                fk = self._fk(q_rows)
+            with self._stage("sdf"):
+                d, s = self._clearance_rows(fk, hand_local, rows, K)
+            return fk, d, s
+        hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
+        with self._stage("fk_sdf"):
+            R, p, d, s = self._fk_fused_clearance(q_rows, hand, self.spheres.radius.to(q_rows.dtype),
+                                                  *self.kernel.kernel.obstacles(self.scene, q_rows.dtype))
+        return FkResult(R, p), d, s
 
     def costs(self, x: torch.Tensor, q: torch.Tensor, q_cur: torch.Tensor, hand_local: torch.Tensor,
               lambda_c: torch.Tensor, brute_force: bool = False,
@@ -181,14 +217,12 @@ class ArmConstraint:
         w = self.weights
         B, K, n = q.shape
         flat_q = q.reshape(B * K, n)
-        wf = self.arm.wrist_frame
         e = torch.zeros(B * K, 6, dtype=q.dtype)
         one_minus_cos = torch.zeros(B * K, dtype=q.dtype)
         approx = torch.arange(B * K) if exact_branch is None else (~exact_branch).reshape(-1).nonzero().flatten()
         if approx.numel():
             with self._stage("fk_jacobian"):
-                fk_a = self._fk(flat_q[approx])
-            e[approx], one_minus_cos[approx] = costs.reach_error(fk_a.R[:, wf], fk_a.p[:, wf], x[approx // K])
+                e[approx], one_minus_cos[approx] = self._reach_error_of(flat_q[approx], x[approx // K])
         e, one_minus_cos = e.view(B, K, 6), one_minus_cos.view(B, K)
         f_reach = costs.reach_cost(e, one_minus_cos, w.w_rot)
         f_joint = costs.joint_cost(q, q_cur.unsqueeze(1))
@@ -198,10 +232,7 @@ class ArmConstraint:
         select = base + prune_penalty
         first = select.argmin(dim=1)
         rows = torch.arange(B) * K + first
-        with self._stage("fk_jacobian"):
-            fk_first = self._fk(flat_q[rows])
-        with self._stage("sdf"):
-            d0, s0 = self._clearance_rows(fk_first, hand_local, rows, K)
+        fk_first, d0, s0 = self._rows_fk_and_clearance(flat_q[rows], hand_local, rows, K)
         f0 = base.gather(1, first[:, None]).squeeze(1) + lc[:, 0] * (1.0 - w.alpha) * costs.collision_cost(
             d0, w.kappa)
         candidate = select + floor < f0[:, None]
@@ -212,10 +243,7 @@ class ArmConstraint:
         d[rows], arg[rows] = d0, s0
         fk_rows = (rows, fk_first)
         if more.numel():
-            with self._stage("fk_jacobian"):
-                fk_more = self._fk(flat_q[more])
-            with self._stage("sdf"):
-                d[more], arg[more] = self._clearance_rows(fk_more, hand_local, more, K)
+            fk_more, d[more], arg[more] = self._rows_fk_and_clearance(flat_q[more], hand_local, more, K)
             fk_rows = (torch.cat([rows, more]), type(fk_first)(torch.cat([fk_first.R, fk_more.R]),
                                                                torch.cat([fk_first.p, fk_more.p])))
         evaluated = torch.zeros(B * K, dtype=torch.bool)
@@ -237,7 +265,7 @@ class ArmConstraint:
         computed for branches that can still be q* (see `costs`); all_branches computes f
         and the clearance of every branch of Q(x).
         """
-        check_poses(x, "wrist poses")
+        check_poses(x, "wrist poses", compiled=self._compiled)
         B, dtype = x.shape[0], x.dtype
         check_joints(q_cur, self.arm.dof, "q_cur")
         q_cur = q_cur.to(x).expand(B, self.arm.dof)
@@ -288,12 +316,14 @@ class ArmConstraint:
             return self._gradient_at(fk.R, fk.p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur)
 
     def _gradient_from_fk(self, R, p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur) -> torch.Tensor:
+        # The small products are written as elementwise sums: compiled, they fuse into a few
+        # loops instead of a dozen batched-matmul library calls (UR5, 1000 poses: 2.2 -> 1.6 ms).
         w = self.weights
         tree = self.arm.tree
         fk = FkResult(R, p)
-        axes = tree.joint_axes(fk)
+        axes = tree.joint_axes(fk, fusible=self._compiled)
         J = tree.point_jacobian(fk, self.arm.wrist_frame, p[:, self.arm.wrist_frame], axes)  # (B, 6, n)
-        centre = self.spheres.sphere_centre(fk, hand_local, sphere)
+        centre = self.spheres.sphere_centre(fk, hand_local, sphere, fusible=self._compiled)
         J_p = tree.point_jacobian(fk, self.spheres.frame[sphere], centre, axes)[:, :3, :]  # (B, 3, n)
         W = torch.tensor([1.0, 1.0, 1.0, w.w_rot, w.w_rot, w.w_rot], dtype=R.dtype)
         We = e_star * W
@@ -304,10 +334,11 @@ class ArmConstraint:
         # At the cap the clearance is constant: no collision gradient (its true size is < e^-20).
         slope = torch.where(d_star < w.cap, costs.collision_cost_slope(d_star, w.kappa), 0.0)
         df_dq = (
-            lc * w.alpha * (J.transpose(1, 2) @ We.unsqueeze(-1)).squeeze(-1)
-            + lc * (1.0 - w.alpha) * slope[:, None] * (J_p.transpose(1, 2) @ normal.unsqueeze(-1)).squeeze(-1)
+            lc * w.alpha * (J * We.unsqueeze(-1)).sum(1)  # J^T W e
+            + lc * (1.0 - w.alpha) * slope[:, None] * (J_p * normal.unsqueeze(-1)).sum(1)  # J_p^T n
             + w.lambda_s * (q_star - q_cur)
         )
         n = self.arm.dof
-        JtJ = J.transpose(1, 2) @ J + (w.lambda_q**2) * torch.eye(n, dtype=R.dtype)
-        return df_dx + (J @ torch.linalg.solve(JtJ, df_dq.unsqueeze(-1))).squeeze(-1)
+        JtJ = (J.unsqueeze(-1) * J.unsqueeze(-2)).sum(1) + (w.lambda_q**2) * torch.eye(n, dtype=R.dtype)
+        step = torch.linalg.solve(JtJ, df_dq.unsqueeze(-1)).squeeze(-1)
+        return df_dx + (J * step.unsqueeze(-2)).sum(-1)  # J step

@@ -173,11 +173,11 @@ class KinematicTree:
         fails, warns once and stays with `forward`."""
         return self._compiled(q)
 
-    def joint_axes(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
-        """World axis z (..., dof, 3) and a point o (..., dof, 3) on each joint axis."""
+    def joint_axes(self, fk: FkResult, fusible: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """World axis z (..., dof, 3) and a point o (..., dof, 3) on each joint axis (fusible: see forward)."""
         _, _, axis, _, _, _ = self._constants(fk.R.dtype, fk.R.device)
         idx = self.joint_frame
-        z = (fk.R[..., idx, :, :] @ axis[idx].unsqueeze(-1)).squeeze(-1)
+        z = (_mat_vec if fusible else _matmul_vec)(fk.R[..., idx, :, :], axis[idx])
         return z, fk.p[..., idx, :]
 
     def point_jacobian(self, fk: FkResult, frame: torch.Tensor | int, point: torch.Tensor,
