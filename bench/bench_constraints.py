@@ -3,7 +3,9 @@
     python bench/bench_constraints.py [--poses 1000] [--repeats 15] [--threads 2]
 
 Writes docs/results/constraints_bench.json with the median wall time per batch and its
-breakdown (ik, fk_jacobian, sdf, rest), the process CPU time, the targets, the machine
+breakdown by stage (ik; fk_jacobian; sdf, or on the fused path fk_sdf: the FK of the
+evaluated branches and their clearance in one compiled call, split by timing that FK alone
+in fk_of_evaluated_branches_ms; gradient; rest), the process CPU time, the targets, the machine
 load while it ran, and this package's tree FK against pytorch-kinematics on the same batch.
 The headline figures use the fused clearance kernel (ArmConstraint(clearance="fused"),
 compiled once before timing: its compile time is reported); "grouped" repeats the run
@@ -58,12 +60,12 @@ def time_pk_fk(arm, q: torch.Tensor, repeats: int) -> float:
     return 1000.0 * statistics.median(times)
 
 
-def time_own_fk(arm, q: torch.Tensor, repeats: int) -> float:
-    arm.fk(q)
+def time_fk(fk, q: torch.Tensor, repeats: int) -> float:
+    fk(q)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        arm.fk(q)
+        fk(q)
         times.append(time.perf_counter() - start)
     return 1000.0 * statistics.median(times)
 
@@ -92,7 +94,7 @@ def bench_arm(name: str, poses: int, repeats: int, dtype: torch.dtype, clearance
     breakdown = {k: round(1000.0 * v, 2) for k, v in stages[i].items()}
     breakdown["rest"] = round(1000.0 * totals[i] - sum(breakdown.values()), 2)
     q_all = result.solutions.q.reshape(-1, arm.dof)
-    return {
+    report = {
         "clearance_kernel": clearance,
         "first_call_s": round(first_call_s, 2),
         "ms_per_1000_poses": round(1000.0 * statistics.median(totals) * 1000.0 / poses, 2),
@@ -108,10 +110,18 @@ def bench_arm(name: str, poses: int, repeats: int, dtype: torch.dtype, clearance
         "robot_spheres": len(constraint.spheres),
 
         "reachable_share": round(float(result.solutions.exact.any(dim=1).float().mean()), 3),
-        "fk_all_links_ms": {"armaware_tree": round(time_own_fk(arm, q_all, repeats), 2),
+        "fk_all_links_ms": {"armaware_tree": round(time_fk(arm.fk, q_all, repeats), 2),
                             "pytorch_kinematics": round(time_pk_fk(arm, q_all, repeats), 2),
                             "configurations": int(q_all.shape[0])},
     }
+    if "fk_sdf" in breakdown:
+        # The fused path computes the FK of the evaluated branches and their clearance in one
+        # compiled call (stage fk_sdf); the compiled FK alone on the same rows splits it.
+        q_eval = result.solutions.q[result.evaluated].to(dtype)
+        report["fk_of_evaluated_branches_ms"] = {"configurations": int(q_eval.shape[0]),
+                                                 "compiled_fk": round(time_fk(arm.tree.compiled_forward, q_eval,
+                                                                              repeats), 2)}
+    return report
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -108,7 +108,7 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     w = CostWeights(lambda_c=torch.full((16,), 30.0, dtype=torch.float64))
     eager = c.evaluate(x, w, q_cur=q_cur)
     compiled = c.evaluate_compiled(x, w, q_cur=q_cur)
-    assert c._compiled not in (None, False), "the compiled path fell back to eager evaluation"
+    assert c._compiled_evaluate.compiled, "the compiled path fell back to eager evaluation"
     torch.testing.assert_close(compiled.branch, eager.branch)
     # the float32 clearance kernel may round differently inside the larger compiled graph
     torch.testing.assert_close(compiled.f, eager.f, rtol=1e-6, atol=1e-6)

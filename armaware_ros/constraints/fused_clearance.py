@@ -15,16 +15,13 @@ kinds or a batch of one configuration; a first call on a typical batch does it a
 
 from __future__ import annotations
 
-import logging
-
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.packed_primitives import PackedPrimitives, min_distance, pack
 from armaware_ros.scene.scene import Scene
-
-log = logging.getLogger(__name__)
 
 EAGER_CHUNK = 2048  # rows per eager call: the eager path materializes (rows, spheres, obstacles)
 
@@ -41,21 +38,29 @@ def sphere_clearance(R, p, frame, local, radius, box, sphere, cylinder, capsule,
     return d.min(dim=1)
 
 
-_compiled = None
+def chunked_sphere_clearance(R, p, frame, local, radius, *obstacles):
+    """`sphere_clearance` eagerly, EAGER_CHUNK configurations at a time."""
+    P = R.shape[0]
+    if P <= EAGER_CHUNK:
+        return sphere_clearance(R, p, frame, local, radius, *obstacles)
+    parts = []
+    for start in range(0, P, EAGER_CHUNK):
+        rows = slice(start, start + EAGER_CHUNK)
+        part_local = local if local.shape[0] == 1 else local[rows]
+        parts.append(sphere_clearance(R[rows], p[rows], frame, part_local, radius, *obstacles))
+    return torch.cat([d for d, _ in parts]), torch.cat([s for _, s in parts])
 
 
-def _compiled_kernel():
-    global _compiled
-    if _compiled is None:
-        _compiled = torch.compile(sphere_clearance, dynamic=True)
-    return _compiled
+# One compilation per process, shared by every kernel instance; uncompiled it is exact too.
+_compiled_clearance = CompiledFunction(sphere_clearance, "the clearance kernel", eager=chunked_sphere_clearance)
 
 
 class ClearanceKernel:
     """min over spheres of (scene SDF at the centre - radius), per configuration.
 
-    Compiled on first use; falls back to the same function uncompiled (with a warning) when
-    compilation fails, and to centres + Scene.distance when the scene has mesh obstacles."""
+    Compiled on first use (compile=False: never); falls back to the same function uncompiled
+    (with a warning) when compilation fails, and to centres + Scene.distance when the scene
+    has mesh obstacles."""
 
     def __init__(self, compile: bool = True):
         self.compile = compile
@@ -74,21 +79,7 @@ class ClearanceKernel:
             centres = (R[:, frame] @ local.unsqueeze(-1)).squeeze(-1) + p[:, frame]
             return (scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:2]) - radius).min(dim=1)
         args = (R, p, frame, local, radius, *self.obstacles(scene, R.dtype))
-        if self.compile:
-            try:
-                return _compiled_kernel()(*args)
-            except Exception as error:  # no C++ compiler, unsupported op: the eager kernel is exact too
-                log.warning("compiling the clearance kernel failed (%s); using it uncompiled", error)
-                self.compile = False
-        P = R.shape[0]
-        if P <= EAGER_CHUNK:
-            return sphere_clearance(*args)
-        parts = []
-        for start in range(0, P, EAGER_CHUNK):
-            rows = slice(start, start + EAGER_CHUNK)
-            part_local = local if local.shape[0] == 1 else local[rows]
-            parts.append(sphere_clearance(R[rows], p[rows], frame, part_local, *args[4:]))
-        return torch.cat([d for d, _ in parts]), torch.cat([s for _, s in parts])
+        return (_compiled_clearance if self.compile else chunked_sphere_clearance)(*args)
 
 
 class FusedClearance:

@@ -29,7 +29,6 @@ IK, sphere and scene models of armaware_ros.kinematics / armaware_ros.scene.
 
 from __future__ import annotations
 
-import logging
 import threading
 from dataclasses import dataclass
 
@@ -37,12 +36,11 @@ import torch
 import torch.nn.functional as F
 from pytorch_kinematics import transforms as pkt
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.scene import Scene
-
-log = logging.getLogger(__name__)
 
 PRUNE_MIN_POSES = 256  # ArmConstraints.evaluate prunes IK branches from this batch size on
 
@@ -122,7 +120,7 @@ class ArmConstraints:
         self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
-        self._compiled = None
+        self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
         self._compiled_lock = threading.Lock()
 
     def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, **kwargs) -> ArmValue:
@@ -132,16 +130,10 @@ class ArmConstraints:
         more for the first new batch size, after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and the service serves
         requests from several threads. Falls back to `evaluate`, with a warning, if compiling fails."""
+        if self._compiled_evaluate.failed:
+            return self.evaluate(x, weights, **kwargs)
         with self._compiled_lock:
-            if self._compiled is None:
-                self._compiled = torch.compile(self.evaluate)
-            if self._compiled is not False:
-                try:
-                    return self._compiled(x, weights, prune_branches=False, **kwargs)
-                except Exception as error:  # no C++ compiler, an op inductor cannot lower
-                    log.warning("compiling the constraint evaluation failed (%s); evaluating eagerly", error)
-                    self._compiled = False
-        return self.evaluate(x, weights, **kwargs)
+            return self._compiled_evaluate(x, weights, prune_branches=False, **kwargs)
 
     @property
     def dof(self) -> int:

@@ -1,0 +1,36 @@
+"""CompiledFunction: compiled on first call, and the eager function where compiling fails."""
+
+import logging
+
+import torch
+
+from armaware_ros.compiled import CompiledFunction
+
+
+def test_compiled_function_gives_the_function_value():
+    f = CompiledFunction(lambda x: torch.sin(x) * 2.0 + 1.0, "a test function")
+    x = torch.linspace(0.0, 1.0, 7, dtype=torch.float64)
+    assert torch.allclose(f(x), torch.sin(x) * 2.0 + 1.0, atol=1e-12)
+    assert f.compiled and not f.failed
+
+
+def test_failed_compilation_warns_once_and_calls_the_eager_function(monkeypatch, caplog):
+    def failing_compile(fn, dynamic=None):
+        def run(*args, **kwargs):
+            raise RuntimeError("no C++ compiler")
+        return run
+
+    monkeypatch.setattr(torch, "compile", failing_compile)
+    calls = []
+
+    def eager(x):
+        calls.append(x)
+        return x + 1.0
+
+    f = CompiledFunction(lambda x: x * 100.0, "a test function", eager=eager)
+    with caplog.at_level(logging.WARNING, logger="armaware_ros.compiled"):
+        assert f(torch.tensor(1.0)) == 2.0
+        assert f(torch.tensor(2.0)) == 3.0
+    assert f.failed and not f.compiled and len(calls) == 2
+    warnings = [r for r in caplog.records if "compiling a test function failed" in r.getMessage()]
+    assert len(warnings) == 1 and "no C++ compiler" in warnings[0].getMessage()
