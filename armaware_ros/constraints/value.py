@@ -301,11 +301,11 @@ class ArmConstraint:
                 order = torch.argsort(rows)
                 at = order[torch.searchsorted(rows[order], torch.arange(B) * solutions.q.shape[1] + best)]
                 fk_star = type(fk_rows)(fk_rows.R[at], fk_rows.p[at])
-            result.grad_twist = self.gradient(x, q_star, q_cur, e_star, d_star, result.closest_sphere, hand_local,
+            result.grad_twist = self.gradient(q_star, q_cur, e_star, d_star, result.closest_sphere, hand_local,
                                               lambda_c, fk_star)
         return result
 
-    def gradient(self, x, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c, fk=None) -> torch.Tensor:
+    def gradient(self, q_star, q_cur, e_star, d_star, sphere, hand_local, lambda_c, fk=None) -> torch.Tensor:
         """grad g = df/dx + J (J^T J + lambda_q^2 I)^-1 df/dq at q* (B, 6); fk: FK of q_star if known."""
         with self._stage("fk_jacobian"):
             if fk is None:
@@ -316,8 +316,9 @@ class ArmConstraint:
             return self._gradient_at(fk.R, fk.p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur)
 
     def _gradient_from_fk(self, R, p, e_star, d_star, sphere, hand_local, lambda_c, q_star, q_cur) -> torch.Tensor:
-        # The small products are written as elementwise sums: compiled, they fuse into a few
-        # loops instead of a dozen batched-matmul library calls (UR5, 1000 poses: 2.2 -> 1.6 ms).
+        # The small products are written as elementwise sums, which torch.compile fuses with
+        # their neighbours (a matmul is a library call of its own); what stays a library call
+        # is the SDF's per-obstacle transform and the solve.
         w = self.weights
         tree = self.arm.tree
         fk = FkResult(R, p)
