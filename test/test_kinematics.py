@@ -113,10 +113,15 @@ def resolve_config(name):
 def test_compiled_forward_equals_forward():
     from armaware_ros.kinematics.arm import load_arm
 
-    hand = load_arm("ur5").hand
+    arm = load_arm("ur5")
+    hand = arm.hand
     q = hand.open_pose + 0.3 * torch.rand(7, hand.dof, dtype=torch.float64)
     a, b = hand.tree.forward(q), hand.tree.compiled_forward(q)
     assert torch.allclose(a.R, b.R, atol=1e-12) and torch.allclose(a.p, b.p, atol=1e-12)
+    # the compiled form writes the 3x3 products as sums (fusible): equal to rounding
+    q_arm = arm.home + torch.rand(9, arm.dof, dtype=torch.float64) - 0.5
+    eager, compiled = arm.tree.forward(q_arm), arm.tree.compiled_forward(q_arm)
+    assert torch.allclose(eager.R, compiled.R, atol=1e-12) and torch.allclose(eager.p, compiled.p, atol=1e-12)
     # batched sphere centres go through their own compiled function
     centres = hand.sphere_centres(q)
     assert hand._compiled_centres.compiled

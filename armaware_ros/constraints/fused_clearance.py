@@ -55,6 +55,12 @@ def chunked_sphere_clearance(R, p, frame, local, radius, *obstacles):
 _compiled_clearance = CompiledFunction(sphere_clearance, "the clearance kernel", eager=chunked_sphere_clearance)
 
 
+def capped(d: torch.Tensor, sphere: torch.Tensor, cap: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Clearances at or above the cap reported as the cap, with sphere -1."""
+    above = d >= cap
+    return torch.where(above, torch.as_tensor(cap, dtype=d.dtype), d), torch.where(above, -1, sphere)
+
+
 class ClearanceKernel:
     """min over spheres of (scene SDF at the centre - radius), per configuration.
 
@@ -99,7 +105,5 @@ class FusedClearance:
         table = self.spheres.local_table(hand_local, dtype)
         local = table if table.shape[0] == 1 else table.repeat_interleave(K, dim=0)
         d, sphere = self.kernel(scene, R, p, self.spheres.frame, local, self.spheres.radius.to(dtype))
-        above = d >= cap
-        d = torch.where(above, torch.as_tensor(cap, dtype=dtype), d)
-        sphere = torch.where(above, -1, sphere)
+        d, sphere = capped(d, sphere, cap)
         return d.reshape(B, K), sphere.reshape(B, K)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import torch
 
 from armaware_ros.kinematics.arm import ArmModel
-from armaware_ros.kinematics.tree import FkResult
+from armaware_ros.kinematics.tree import FkResult, rotate
 
 
 class RobotSpheres:
@@ -67,6 +67,4 @@ class RobotSpheres:
         rows = b if table.shape[0] > 1 else torch.zeros_like(sphere)
         s = sphere.clamp_min(0)
         f = self.frame[s]
-        if fusible:
-            return (fk.R[b, f] * table[rows, s].unsqueeze(-2)).sum(-1) + fk.p[b, f]
-        return (fk.R[b, f] @ table[rows, s].unsqueeze(-1)).squeeze(-1) + fk.p[b, f]
+        return rotate(fk.R[b, f], table[rows, s], fusible) + fk.p[b, f]

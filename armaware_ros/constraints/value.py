@@ -22,7 +22,7 @@ import torch
 from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints import costs
 from armaware_ros.constraints.clearance import GroupedClearance
-from armaware_ros.constraints.fused_clearance import FusedClearance, sphere_clearance
+from armaware_ros.constraints.fused_clearance import FusedClearance, capped, sphere_clearance
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.geometry.twist import twist_gradient_to_pose_vector
 from armaware_ros.kinematics.arm import ArmModel
@@ -159,9 +159,9 @@ class ArmConstraint:
         """FK of q (N, dof) (R, p) and its capped clearance (N,) with the sphere attaining it (-1 at the cap)."""
         fk = self.arm.tree.forward(q, fusible=True)
         table = self.spheres.local_table(hand_local, q.dtype)
-        d, sphere = sphere_clearance(fk.R, fk.p, self.spheres.frame, table, radius, *obstacles)
-        above = d >= self.weights.cap
-        return fk.R, fk.p, torch.where(above, self.weights.cap, d), torch.where(above, -1, sphere)
+        d, sphere = capped(*sphere_clearance(fk.R, fk.p, self.spheres.frame, table, radius, *obstacles),
+                           self.weights.cap)
+        return fk.R, fk.p, d, sphere
 
     def _rows_fk_and_clearance(self, q_rows: torch.Tensor, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
         """FK (FkResult, batch N) and capped clearance (N,) of the flattened (B * K) configurations

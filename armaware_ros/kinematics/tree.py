@@ -42,11 +42,10 @@ def _mat_mat(A: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     return (A.unsqueeze(-1) * B.unsqueeze(-3)).sum(-2)
 
 
-def _mat_vec(A: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-    return (A * v.unsqueeze(-2)).sum(-1)
-
-
-def _matmul_vec(A: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+def rotate(A: torch.Tensor, v: torch.Tensor, fusible: bool = False) -> torch.Tensor:
+    """A @ v for matrices (..., 3, 3) and vectors (..., 3); fusible: as an elementwise sum (see _mat_mat)."""
+    if fusible:
+        return (A * v.unsqueeze(-2)).sum(-1)
     return (A @ v.unsqueeze(-1)).squeeze(-1)
 
 
@@ -140,18 +139,18 @@ class KinematicTree:
             raise ValueError(f"expected {self.dof} joint values, got shape {tuple(q.shape)}")
         oR, ot, axis, K, K2, _ = self._constants(q.dtype, q.device)
         batch = q.shape[:-1]
-        mm, mv = (_mat_mat, _mat_vec) if fusible else (torch.matmul, _matmul_vec)
+        mm = _mat_mat if fusible else torch.matmul
         eye = torch.eye(3, dtype=q.dtype, device=q.device).expand(*batch, 3, 3)
         Rs, ps = [eye], [torch.zeros(*batch, 3, dtype=q.dtype, device=q.device)]
         for f in range(1, len(self.frame_names)):
             Rp, pp = Rs[self._parent[f]], ps[self._parent[f]]
             R = Rp if self._origin_identity[f] else mm(Rp, oR[f])
-            p = pp + mv(Rp, ot[f])
+            p = pp + rotate(Rp, ot[f], fusible)
             qi = self._q[f]
             if qi >= 0:
                 angle = q[..., qi, None, None]
                 if self._prismatic[f]:
-                    p = p + angle[..., 0] * mv(R, axis[f])
+                    p = p + angle[..., 0] * rotate(R, axis[f], fusible)
                 elif self._column_pair[f] is not None:
                     # R Rot_k(t): columns i, j turn by t about column k (sign: axis direction).
                     i, j, sign = self._column_pair[f]
@@ -177,7 +176,7 @@ class KinematicTree:
         """World axis z (..., dof, 3) and a point o (..., dof, 3) on each joint axis (fusible: see forward)."""
         _, _, axis, _, _, _ = self._constants(fk.R.dtype, fk.R.device)
         idx = self.joint_frame
-        z = (_mat_vec if fusible else _matmul_vec)(fk.R[..., idx, :, :], axis[idx])
+        z = rotate(fk.R[..., idx, :, :], axis[idx], fusible)
         return z, fk.p[..., idx, :]
 
     def point_jacobian(self, fk: FkResult, frame: torch.Tensor | int, point: torch.Tensor,
