@@ -39,7 +39,7 @@ from pytorch_kinematics import transforms as pkt
 from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
-from armaware_ros.kinematics.tree import FkResult
+from armaware_ros.kinematics.tree import FkResult, rotate
 from armaware_ros.scene.scene import Scene
 
 PRUNE_MIN_POSES = 256  # ArmConstraints.evaluate prunes IK branches from this batch size on
@@ -325,11 +325,10 @@ class ArmConstraints:
             s_star = _gather(s_arm, branch)  # (B,)
             frame = self._frame[s_star]
             rows = torch.arange(B)
-            c_arm = (fk_star.R[rows, frame] @ self._centre[s_star].to(dtype).unsqueeze(-1)).squeeze(-1) + fk_star.p[
-                rows, frame]  # (B, 3)
+            c_arm = rotate(fk_star.R[rows, frame], self._centre[s_star].to(dtype)) + fk_star.p[rows, frame]  # (B, 3)
             if self.use_hand_spheres:
                 local = hand_local[s_hand] if hand_local.dim() == 2 else hand_local[rows, s_hand]
-                c_hand = (x[:, :3, :3] @ local.unsqueeze(-1)).squeeze(-1) + x[:, :3, 3]
+                c_hand = rotate(x[:, :3, :3], local) + x[:, :3, 3]
                 point = torch.where(arm_closest[:, None], c_arm, c_hand)
             else:
                 point = c_arm
