@@ -141,10 +141,10 @@ class ArmConstraint:
         d, arg = (sdf - self.spheres.radius.to(sdf)).min(dim=-1)
         return d.clamp_max(self.weights.cap), arg
 
-    def _clearance_rows(self, fk_rows, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
-        """Clearance of configurations `rows` (indices into the flattened (B, K) batch), fk_rows their FK."""
+    def _clearance_rows(self, fk_rows, hand: torch.Tensor):
+        """Clearance of N configurations with FK fk_rows (batch N) and hand sphere centres hand
+        ((N, S_h, 3), or (S_h, 3) shared)."""
         one = type(fk_rows)(fk_rows.R.unsqueeze(1), fk_rows.p.unsqueeze(1))
-        hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
         d, s = self.kernel.query(self.scene, one, hand, self.weights.cap)
         return d[:, 0], s[:, 0]
 
@@ -166,13 +166,13 @@ class ArmConstraint:
     def _rows_fk_and_clearance(self, q_rows: torch.Tensor, hand_local: torch.Tensor, rows: torch.Tensor, K: int):
         """FK (FkResult, batch N) and capped clearance (N,) of the flattened (B * K) configurations
         `rows`, whose joints are q_rows (N, dof)."""
+        hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
         if self._fk_fused_clearance is None:
             with self._stage("fk_jacobian"):
                 fk = self._fk(q_rows)
             with self._stage("sdf"):
-                d, s = self._clearance_rows(fk, hand_local, rows, K)
+                d, s = self._clearance_rows(fk, hand)
             return fk, d, s
-        hand = hand_local[rows // K] if hand_local.dim() == 3 else hand_local
         with self._stage("fk_sdf"):
             R, p, d, s = self._fk_fused_clearance(q_rows, hand, self.spheres.radius.to(q_rows.dtype),
                                                   *self.kernel.kernel.obstacles(self.scene, q_rows.dtype))
