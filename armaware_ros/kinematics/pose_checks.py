@@ -27,7 +27,7 @@ _compiled_pose_defects = CompiledFunction(_pose_defects, "the pose checks")
 
 def check_poses(T: torch.Tensor, what: str = "poses", compiled: bool = False) -> None:
     """T must be a non-empty (B, 4, 4) batch of finite rigid transforms. compiled: the tests run
-    as one torch.compile'd function (1000 poses: 0.6 -> 0.34 ms; compiles on first use)."""
+    as one torch.compile'd function (1000 poses: 0.6 -> 0.34 ms in a one-off timing; compiles on first use)."""
     if not isinstance(T, torch.Tensor):
         raise ValueError(f"{what}: expected a torch.Tensor, got {type(T).__name__}")
     if T.dim() != 3 or T.shape[-2:] != (4, 4):
