@@ -11,10 +11,8 @@ import pytest
 import rclpy
 from armaware_interfaces.msg import GraspArray
 from armaware_interfaces.srv import ResetSimulation
-from builtin_interfaces.msg import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Empty
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
 from armaware_ros.kinematics.arm import load_arm
@@ -39,18 +37,20 @@ class Cell:
         node.create_subscription(GraspArray, "/grasp_server/grasps", lambda m: setattr(self, "grasps", m), 10)
         node.create_subscription(MarkerArray, "/grasp_server/markers", lambda m: setattr(self, "markers", m), 10)
         self.regrasp = node.create_publisher(Empty, "/grasp_server/regrasp", 10)
-        self.trajectory = node.create_publisher(JointTrajectory, "/fake_hardware/joint_trajectory", 10)
         self._reset = node.create_client(ResetSimulation, "/fake_hardware/reset")
 
     def hardware_log(self) -> str:
         return "\n".join(p.read_text()[-3000:] for p in sorted(self.logs.glob("hw*.log")))
 
-    def reset_hardware(self) -> None:
-        """Back to the start configuration with the object in place (fake_hardware's ~/reset)."""
+    def reset_hardware(self, arm_configuration=None) -> None:
+        """Back to the start configuration (or arm_configuration) with the object in place
+        (fake_hardware's ~/reset)."""
         assert self._reset.wait_for_service(timeout_sec=30.0), "fake_hardware is gone: " + self.hardware_log()
-        assert self.client.call(self._reset, ResetSimulation.Request(), 60.0).success
-        start = np.array(START)
-        assert self.spin_until(lambda: np.abs(self.arm_positions() - start).max() < 0.02, 30.0)
+        q = np.array(START if arm_configuration is None else arm_configuration, dtype=float)
+        request = ResetSimulation.Request(arm_configuration=q.tolist() if arm_configuration is not None else [])
+        response = self.client.call(self._reset, request, 60.0)
+        assert response.success, response.message
+        assert self.spin_until(lambda: np.abs(self.arm_positions() - q).max() < 0.02, 30.0)
 
     def spin_until(self, predicate, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -63,15 +63,6 @@ class Cell:
     def arm_positions(self) -> np.ndarray:
         by_name = dict(zip(self.joints.name, self.joints.position, strict=True))
         return np.array([by_name[n] for n in UR5.joint_names])
-
-    def move_arm(self, q: np.ndarray, seconds: int = 2) -> bool:
-        """Command a joint-space line to q; True if the arm got there. In the corridor a
-        straight joint line can run the arm into a wall, where the simulation stops it."""
-        msg = JointTrajectory(joint_names=list(UR5.joint_names))
-        msg.points = [JointTrajectoryPoint(positions=[float(v) for v in q], time_from_start=Duration(sec=seconds))]
-        self.trajectory.publish(msg)
-        arrived = self.spin_until(lambda: np.abs(self.arm_positions() - q).max() < 0.02, seconds + 3.0)
-        return arrived
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +90,11 @@ def _regrasp_distances(cell: Cell, cloud: np.ndarray, proximity: bool) -> list[f
         assert response.success, response.message
         q_star = np.array(response.grasps[0].arm.position)
         distances.append(float(np.linalg.norm(q_star - cell.arm_positions())))
-        cell.move_arm(q_star)
+        # The arm is placed at the grasp's configuration, as if the grasp had been executed:
+        # the test measures the motion between consecutive grasps, not the simulation's
+        # contact dynamics (a straight joint line into a grasp runs the hand into the object
+        # or the arm into the corridor, and where it stops varied from machine to machine).
+        cell.reset_hardware(q_star)
     return distances
 
 
@@ -108,7 +103,8 @@ def test_regrasping_with_joint_proximity_moves_the_arm_less(cell):
     without = _regrasp_distances(cell, cloud, proximity=False)
     with_proximity = _regrasp_distances(cell, cloud, proximity=True)
     print(f"mean joint motion per regrasp: {np.mean(without):.2f} rad without, "
-          f"{np.mean(with_proximity):.2f} rad with joint proximity")
+          f"{np.mean(with_proximity):.2f} rad with joint proximity; per regrasp "
+          f"{np.round(without, 2).tolist()} / {np.round(with_proximity, 2).tolist()}")
     assert np.mean(with_proximity) < np.mean(without)
 
 

@@ -103,6 +103,13 @@ def test_execute_grasp_reports_collision_and_bad_input(probe):
 def test_reset_places_a_new_object(probe):
     response = probe.call(probe.reset, ResetSimulation.Request(object="primitive:cylinder:0.03,0.1"))
     assert response.success, response.message
+    placed = UR5.home.numpy() + np.array([0.3, -0.2, 0.1, 0.0, 0.2, -0.4])
+    response = probe.call(probe.reset, ResetSimulation.Request(arm_configuration=placed.tolist()))
+    assert response.success, response.message
+    assert probe.spin_until(lambda: np.abs(probe.arm_positions() - placed).max() < 0.02, 10.0)
+    for bad, reason in (([0.0, 1.0], "needs 6"), ([0.0, 0.0, 0.0, 0.0, 0.0, 20.0], "outside the joint limits")):
+        response = probe.call(probe.reset, ResetSimulation.Request(arm_configuration=bad))
+        assert not response.success and reason in response.message, response.message
     response = probe.call(probe.reset, ResetSimulation.Request(object="no_such_object"))
     assert not response.success and "no_such_object" in response.message
     assert probe.execute.service_is_ready()

@@ -32,6 +32,17 @@ def _rate(description: str) -> ParameterDescriptor:
                                floating_point_range=[FloatingPointRange(from_value=0.1, to_value=500.0, step=0.0)])
 
 
+def _arm_configuration(values: list[float], arm, what: str) -> np.ndarray:
+    q = np.asarray(values, dtype=np.float64)
+    if q.shape != (arm.dof,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"{what} needs {arm.dof} finite joint values, got {values}")
+    low, high = arm.lower.numpy(), arm.upper.numpy()
+    outside = [n for n, v, lo, hi in zip(arm.joint_names, q, low, high, strict=True) if not lo <= v <= hi]
+    if outside:
+        raise ValueError(f"{what} is outside the joint limits of {', '.join(outside)}")
+    return q
+
+
 class FakeHardware(Node):
     def __init__(self) -> None:
         super().__init__("fake_hardware")
@@ -70,16 +81,18 @@ class FakeHardware(Node):
     def _p(self, name: str):
         return self.get_parameter(name).value
 
-    def _load(self, scene: str, object_spec: str, xy: np.ndarray, yaw: float) -> None:
+    def _load(self, scene: str, object_spec: str, xy: np.ndarray, yaw: float,
+              arm_configuration: list[float] | None = None) -> None:
         robot, placed = build_fake_robot(self._p("arm"), scene, object_spec, xy=xy, yaw=yaw)
         camera = None
         if placed is not None:
             camera = ObjectCamera(placed.mesh_table, placed.table_to_base, seed=int(self._p("camera_seed")))
-        start = list(self._p("start_configuration"))
-        if len(start) == robot.arm.dof:
-            robot.reset(np.asarray(start, dtype=np.float64))
-        elif start != [0.0]:
-            raise ValueError(f"start_configuration needs {robot.arm.dof} joint values, got {start}")
+        if arm_configuration:
+            robot.reset(_arm_configuration(arm_configuration, robot.arm, "arm_configuration"))
+        else:
+            start = list(self._p("start_configuration"))
+            if start != [0.0]:
+                robot.reset(_arm_configuration(start, robot.arm, "start_configuration"))
         with self._lock:
             self.robot, self.scene_name, self.object_spec, self.camera = robot, scene, object_spec, camera
             self._last_step_time = self.get_clock().now()
@@ -141,7 +154,7 @@ class FakeHardware(Node):
         p = request.object_position
         xy = np.array([p.x, p.y]) if (p.x, p.y) != (0.0, 0.0) else np.asarray(self._p("object_xy"), float)
         try:
-            self._load(scene, object_spec, xy, float(request.object_yaw))
+            self._load(scene, object_spec, xy, float(request.object_yaw), list(request.arm_configuration))
             response.success, response.message = True, f"scene {scene}, object {object_spec} at {xy.round(3).tolist()}"
         except (FileNotFoundError, ValueError) as exc:
             response.success, response.message = False, str(exc)
