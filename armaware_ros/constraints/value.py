@@ -341,5 +341,5 @@ class ArmConstraint:
         )
         n = self.arm.dof
         JtJ = (J.unsqueeze(-1) * J.unsqueeze(-2)).sum(1) + (w.lambda_q**2) * torch.eye(n, dtype=R.dtype)
-        step = torch.linalg.solve(JtJ, df_dq.unsqueeze(-1)).squeeze(-1)
+        step = torch.linalg.solve_ex(JtJ, df_dq.unsqueeze(-1)).result.squeeze(-1)  # positive definite; see arm_value
         return df_dx + (J * step.unsqueeze(-2)).sum(-1)  # J step

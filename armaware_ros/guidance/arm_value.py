@@ -39,6 +39,7 @@ from pytorch_kinematics import transforms as pkt
 from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
+from armaware_ros.kinematics.pose_checks import check_joints, check_poses
 from armaware_ros.kinematics.tree import FkResult, rotate
 from armaware_ros.scene.scene import Scene
 
@@ -132,8 +133,19 @@ class ArmConstraints:
         requests from several threads. Falls back to `evaluate`, with a warning, if compiling fails."""
         if self._compiled_evaluate.failed:
             return self.evaluate(x, weights, **kwargs)
+        self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"))
         with self._compiled_lock:
-            return self._compiled_evaluate(x, weights, prune_branches=False, **kwargs)
+            return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
+
+    def _check_inputs(self, x, q_cur, q_ref, hand_joints) -> None:
+        """The validation `evaluate` does unless check=False: outside the compiled graph, whose
+        data-dependent raises would split it into nine."""
+        check_poses(x, "wrist poses")
+        for q, what in ((q_cur, "q_cur"), (q_ref, "q_ref")):
+            if q is not None:
+                check_joints(q, self.arm.dof, what)
+        if hand_joints is not None and self.use_hand_spheres:
+            check_joints(hand_joints, self.arm.hand.dof, "hand joints")
 
     @property
     def dof(self) -> int:
@@ -221,6 +233,7 @@ class ArmConstraints:
         num_ik_solutions: int | None = None,
         gradient: bool = True,
         prune_branches: bool | None = None,
+        check: bool = True,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
@@ -232,7 +245,10 @@ class ArmConstraints:
         on, where the skipped clearances outweigh the extra kernel calls (guided sampling in
         S1, UR5: 40 candidates 4 % slower pruned, 200 even, 1000 15 % faster). Off in the
         compiled evaluation, whose data-dependent row selection would split the graph.
+        check=False skips the validation of the inputs (evaluate_compiled does it before).
         """
+        if check:
+            self._check_inputs(x, q_cur, q_ref, hand_joints)
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
         if prune_branches is None:
@@ -240,7 +256,7 @@ class ArmConstraints:
         lam_c = weights.lambda_c.to(dtype).expand(B)
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
-        sols = arm.ik(x, q_ref.to(dtype))
+        sols = arm.ik(x, q_ref.to(dtype), check=False)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
         K = q.shape[1]
         fk = arm.fk(q)
@@ -264,7 +280,7 @@ class ArmConstraints:
         # Collision: smallest clearance over the hand's spheres (once per pose) and the arm's (per branch).
         if self.use_hand_spheres:
             # the hand's FK is the costliest part for small batches: once per evaluation
-            hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype)
+            hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype, check=False)
             d_hand, s_hand = self.hand_clearance(x, hand_local)
         else:
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
@@ -345,7 +361,9 @@ class ArmConstraints:
             dfdq_soft = weights.lambda_s * (q_star - q_cur.to(q_star))
         lq2 = weights.lambda_q**2
         A = J.transpose(-1, -2) @ J + lq2 * torch.eye(arm.dof, dtype=dtype)
-        indirect = (J @ torch.linalg.solve(A, torch.stack([dfdq, dfdq_soft], dim=-1))).transpose(-1, -2)
+        # solve_ex: A is positive definite, and solve's error check is a side effect that keeps
+        # torch.compile from caching the graph on disk (minutes of warm-up at every start)
+        indirect = (J @ torch.linalg.solve_ex(A, torch.stack([dfdq, dfdq_soft], dim=-1)).result).transpose(-1, -2)
         value.grad_hard_twist = dfdx + indirect[:, 0]
         value.grad_soft_twist = indirect[:, 1]
         value.grad_twist = value.gradient_with(lam_c)

@@ -41,6 +41,7 @@ class ArmModel:
         self.urdf = load_urdf(self.urdf_spec)
         self.base_link, self.flange_link = config["base_link"], config["flange_link"]
         self.mount = torch.tensor(_transform(config["mount"], f"{config_file}: mount"))
+        self._hand_to_flange = torch.linalg.inv(self.mount)  # once: a linalg call would split compiled graphs
         self.hand = HandModel(config["hand"], config_file) if "hand" in config and with_spheres else None
         hand_base = config["hand"]["base_link"] if "hand" in config else "wrist"
         joints = self.urdf.path_between(self.base_link, self.flange_link)
@@ -93,14 +94,15 @@ class ArmModel:
         it, and the numeric solver seeds one branch with it. warm_start: the previous call's
         solution set, which the numeric solver starts from (closed-form solvers ignore it).
         compiled: the UR closed form through torch.compile (the others ignore it). check=False
-        skips the validation of x for callers that have just done it.
+        skips the validation of x and q_ref for callers that have just done it.
         """
         if check:
             check_poses(x, "wrist poses")
         if q_ref is not None:
-            check_joints(q_ref, self.dof, "q_ref")
+            if check:
+                check_joints(q_ref, self.dof, "q_ref")
             q_ref = q_ref.to(x).expand(x.shape[0], self.dof)
-        T_flange = x @ torch.linalg.inv(self.mount).to(x)
+        T_flange = x @ self._hand_to_flange.to(x)
         return self.ik_solver.solve(T_flange, q_ref, warm_start=warm_start, compiled=compiled)
 
 

@@ -34,8 +34,10 @@ class HandModel:
     def dof(self) -> int:
         return self.tree.dof
 
-    def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64) -> torch.Tensor:
+    def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64, check: bool = True
+                       ) -> torch.Tensor:
         """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None.
+        check=False skips the validation of q_hand for callers that have just done it.
 
         Batches go through torch.compile (FK and the centres as one function): guidance calls
         this at every step for every candidate, where the eager FK's per-operation overhead
@@ -46,7 +48,8 @@ class HandModel:
                 self._open_centres[dtype] = self.spheres.world_centres(self.tree.forward(self.open_pose.to(dtype)))
             return self._open_centres[dtype].clone()
         q_hand = q_hand.to(dtype)
-        check_joints(q_hand, self.dof, "hand joints")
+        if check:
+            check_joints(q_hand, self.dof, "hand joints")
         if q_hand.dim() == 1:
             return self._centres(q_hand)
         return self._compiled_centres(q_hand)

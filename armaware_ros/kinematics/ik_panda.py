@@ -66,6 +66,7 @@ class PandaAnalyticIk:
             step[:3, :3], step[:3, 3] = tree._origin_R[f], tree._origin_t[f]
             T_f = T_f @ step
         self.link7_to_flange = T_f
+        self._flange_to_link7 = torch.linalg.inv(T_f)
         # Fixed points: shoulder S (frame-2 origin, in the base frame), S in frame 3 (independent of
         # q3 since it lies on the joint-3 axis) and in the joint-4 frame before its rotation (u),
         # and the wrist point W in frame 4 (w4).
@@ -86,7 +87,7 @@ class PandaAnalyticIk:
         dtype = T_flange.dtype
         B = T_flange.shape[0]
         O_R, O_t = self.O_R.to(dtype), self.O_t.to(dtype)
-        T7 = T_flange @ torch.linalg.inv(self.link7_to_flange).to(dtype)
+        T7 = T_flange @ self._flange_to_link7.to(dtype)
         # Frame 6 for each q7: T6 = T7 Rz(-q7) O7^-1.
         R6 = T7[:, None, :3, :3] @ _rz(-q7) @ O_R[6].T
         W = T7[:, None, :3, 3] - R6 @ O_t[6]  # (B, K7, 3)
