@@ -119,6 +119,31 @@ def test_fit_backs_off_until_clear_and_stops_fingers_at_first_contact(fit):
     assert (out.joints <= limit).all()
 
 
+def test_closing_all_steps_at_once_equals_the_stepwise_loop(fit):
+    """The two closing paths (HandCloudFit._close_at_once for small batches, _close_stepwise
+    for large ones) give bit-identical joints and contacts, over hands that touch the box, sit
+    low enough for the support plane to stop a finger, or reach a joint limit."""
+    pts = box_surface()
+    rng = np.random.default_rng(3)
+    B = 48
+    poses = torch.eye(4).repeat(B, 1, 1)
+    for b in range(B):
+        yaw = rng.uniform(-np.pi, np.pi)
+        R = torch.tensor([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        poses[b, :3, :3] = R.float() @ torch.tensor([[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]])
+        poses[b, :3, 3] = R.float() @ torch.tensor([0.055 + rng.uniform(0.0, 0.05), rng.uniform(-0.02, 0.02), 0.0])
+        poses[b, 2, 3] = rng.uniform(-0.02, 0.09)
+    closing = torch.tensor(fit.config.closing_direction, dtype=torch.float32)
+    joints = torch.tensor(fit.config.open_pose, dtype=torch.float32) + torch.tensor(
+        rng.uniform(0.0, 1.2, size=(B, fit.config.dof)), dtype=torch.float32) * closing
+    stepwise = HandCloudFit(fit.config, CloudFitOptions(batched_closing_rows=0), compile=False)
+    at_once = HandCloudFit(fit.config, CloudFitOptions(batched_closing_rows=10**6), compile=False)
+    a, b = stepwise.fit(poses, joints, pts), at_once.fit(poses, joints, pts)
+    assert torch.equal(a.joints, b.joints) and torch.equal(a.touching, b.touching)
+    assert torch.equal(a.wrist_poses, b.wrist_poses) and torch.equal(a.fitted, b.fitted)
+    assert a.fitted.sum() > B // 2 and 0 < a.touching.sum() < a.touching[a.fitted].numel()
+
+
 def test_fit_keeps_grasps_it_cannot_clear(fit):
     pts = box_surface()
     poses = torch.eye(4)[None].clone()

@@ -36,6 +36,7 @@ class CloudFitOptions:
     support_from_cloud: bool = True  # the object stands on a plane below the lowest cloud point (z-up frame)
     support_margin: float = 0.01  # m the plane lies below the lowest point (a camera rarely sees the foot)
     chunk: int = 1024  # candidates per primitive test (the eager fallback holds (chunk, S, P) tensors)
+    batched_closing_rows: int = 512  # up to this many hands x closing steps: every step tested in one call
 
 
 @dataclass
@@ -192,12 +193,24 @@ class HandCloudFit:
         T = torch.where(fitted[:, None, None], T, T0)
         # Close every finger in steps until one of its primitives reaches a cloud point; a finger
         # that would go below the support plane stops where it is.
-        q = opened.clone()
         limit = torch.minimum(q0 + o.max_extra_closing * closing, self._upper.to(dtype))
+        n_steps = int(np.ceil((o.opening + o.max_extra_closing) / o.close_step)) + 1
+        rows = torch.nonzero(fitted).squeeze(1)
+        if len(rows) * n_steps <= o.batched_closing_rows:
+            q, touching = self._close_at_once(T, opened, limit, closing, fitted, rows, n_steps, pts, support_z)
+        else:
+            q, touching = self._close_stepwise(T, opened, limit, closing, fitted, n_steps, pts, support_z)
+        q = torch.where(fitted[:, None], q, q0)
+        backoff = torch.where(fitted, steps_back.to(dtype) * o.backoff_step, torch.zeros(B, dtype=dtype))
+        return CloudFitResult(T.to(wrist_poses.dtype), q.to(joints.dtype), backoff, fitted, touching)
+
+    def _close_stepwise(self, T, opened, limit, closing, fitted, n_steps, pts, support_z):
+        """The closing loop one step at a time, testing only the hands with a finger still moving."""
+        o, dtype = self.options, opened.dtype
+        q = opened.clone()
         joint_finger = self._joint_finger.to(dtype)
         active = fitted[:, None].repeat(1, len(self.finger_names))
         touching = torch.zeros_like(active)
-        n_steps = int(np.ceil((o.opening + o.max_extra_closing) / o.close_step)) + 1
         for _ in range(n_steps):
             rows = torch.nonzero(active.any(dim=1)).squeeze(1)
             if len(rows) == 0:
@@ -215,6 +228,43 @@ class HandCloudFit:
             advance = moving & ~((on_table.to(dtype) @ joint_finger) > 0)
             q[rows] = torch.where(advance, trial, qr)
             active[rows] = act & ~(hit | stalled | on_table)
-        q = torch.where(fitted[:, None], q, q0)
-        backoff = torch.where(fitted, steps_back.to(dtype) * o.backoff_step, torch.zeros(B, dtype=dtype))
-        return CloudFitResult(T.to(wrist_poses.dtype), q.to(joints.dtype), backoff, fitted, touching)
+        return q, touching
+
+    def _close_at_once(self, T, opened, limit, closing, fitted, rows, n_steps, pts, support_z):
+        """The same result as _close_stepwise from one primitive test of every step of every hand.
+
+        A finger's primitives move with its own joints only, so the depth of its primitives at
+        step k is the same whatever the other fingers did: every step's joints (accumulated as
+        the loop does, so the same floating-point values) are tested at once, and each finger
+        stops at its first hit, support contact or stall. One call instead of up to n_steps:
+        for tens of candidates each call's fixed cost outweighs the extra rows."""
+        o, dtype = self.options, opened.dtype
+        F_, B = len(self.finger_names), opened.shape[0]
+        q = opened.clone()
+        touching = torch.zeros(B, F_, dtype=torch.bool)
+        if len(rows) == 0:
+            return q, touching
+        steps = [opened[rows]]
+        for _ in range(n_steps):
+            steps.append(torch.minimum(steps[-1] + o.close_step * closing, limit[rows]))
+        Q = torch.stack(steps, dim=1)  # (R, n + 1, dof): Q[:, k] after k steps
+        R_, dof = len(rows), Q.shape[-1]
+        d, below = self.depth(T[rows].repeat_interleave(n_steps, 0), Q[:, 1:].reshape(-1, dof), pts, support_z)
+        d, below = d.view(R_, n_steps, -1), below.view(R_, n_steps, -1)
+        finger_hit = ((d[:, :, None, :] > 0) & self._shape_finger).any(dim=-1)  # (R, n, F)
+        finger_table = ((below[:, :, None, :] > 0) & self._shape_finger).any(dim=-1)
+        joint_finger = self._joint_finger.to(dtype)
+        stalled = ~finger_hit & ((Q[:, 1:] - Q[:, :-1]).abs() @ joint_finger.T < 1e-7)
+        on_table = finger_table & ~finger_hit
+        stop = finger_hit | on_table | stalled
+        stopped = stop.any(dim=1)  # (R, F)
+        first = stop.to(torch.int8).argmax(dim=1)  # first stopping step - 1
+        at_first = lambda m: m.gather(1, first[:, None, :]).squeeze(1)  # noqa: E731
+        # steps taken: through the stopping step, except one that stops on the support
+        taken = torch.where(stopped, first + 1 - at_first(on_table).long(), torch.full_like(first, n_steps))
+        touching[rows] = stopped & at_first(finger_hit)
+        owner = self._joint_finger.to(torch.long).argmax(dim=0)  # finger of each joint
+        in_finger = self._joint_finger.any(dim=0)
+        k = torch.where(in_finger, taken[:, owner], torch.zeros_like(taken[:, owner]))  # (R, dof)
+        q[rows] = Q.gather(1, k[:, None, :]).squeeze(1)
+        return q, touching
