@@ -197,7 +197,7 @@ class HandCloudFit:
         n_steps = int(np.ceil((o.opening + o.max_extra_closing) / o.close_step)) + 1
         rows = torch.nonzero(fitted).squeeze(1)
         if len(rows) * n_steps <= o.batched_closing_rows:
-            q, touching = self._close_at_once(T, opened, limit, closing, fitted, rows, n_steps, pts, support_z)
+            q, touching = self._close_at_once(T, opened, limit, closing, rows, n_steps, pts, support_z)
         else:
             q, touching = self._close_stepwise(T, opened, limit, closing, fitted, n_steps, pts, support_z)
         q = torch.where(fitted[:, None], q, q0)
@@ -230,7 +230,7 @@ class HandCloudFit:
             active[rows] = act & ~(hit | stalled | on_table)
         return q, touching
 
-    def _close_at_once(self, T, opened, limit, closing, fitted, rows, n_steps, pts, support_z):
+    def _close_at_once(self, T, opened, limit, closing, rows, n_steps, pts, support_z):
         """The same result as _close_stepwise from one primitive test of every step of every hand.
 
         A finger's primitives move with its own joints only, so the depth of its primitives at
@@ -259,7 +259,10 @@ class HandCloudFit:
         stop = finger_hit | on_table | stalled
         stopped = stop.any(dim=1)  # (R, F)
         first = stop.to(torch.int8).argmax(dim=1)  # first stopping step - 1
-        at_first = lambda m: m.gather(1, first[:, None, :]).squeeze(1)  # noqa: E731
+
+        def at_first(m: torch.Tensor) -> torch.Tensor:  # (R, n, F) -> (R, F) at each finger's stopping step
+            return m.gather(1, first[:, None, :]).squeeze(1)
+
         # steps taken: through the stopping step, except one that stops on the support
         taken = torch.where(stopped, first + 1 - at_first(on_table).long(), torch.full_like(first, n_steps))
         touching[rows] = stopped & at_first(finger_hit)
