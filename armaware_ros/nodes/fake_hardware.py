@@ -32,17 +32,6 @@ def _rate(description: str) -> ParameterDescriptor:
                                floating_point_range=[FloatingPointRange(from_value=0.1, to_value=500.0, step=0.0)])
 
 
-def _arm_configuration(values: list[float], arm, what: str) -> np.ndarray:
-    q = np.asarray(values, dtype=np.float64)
-    if q.shape != (arm.dof,) or not np.all(np.isfinite(q)):
-        raise ValueError(f"{what} needs {arm.dof} finite joint values, got {values}")
-    low, high = arm.lower.numpy(), arm.upper.numpy()
-    outside = [n for n, v, lo, hi in zip(arm.joint_names, q, low, high, strict=True) if not lo <= v <= hi]
-    if outside:
-        raise ValueError(f"{what} is outside the joint limits of {', '.join(outside)}")
-    return q
-
-
 class FakeHardware(Node):
     def __init__(self) -> None:
         super().__init__("fake_hardware")
@@ -88,11 +77,11 @@ class FakeHardware(Node):
         if placed is not None:
             camera = ObjectCamera(placed.mesh_table, placed.table_to_base, seed=int(self._p("camera_seed")))
         if arm_configuration:
-            robot.reset(_arm_configuration(arm_configuration, robot.arm, "arm_configuration"))
+            robot.reset(arm_configuration, "arm_configuration")
         else:
             start = list(self._p("start_configuration"))
             if start != [0.0]:
-                robot.reset(_arm_configuration(start, robot.arm, "start_configuration"))
+                robot.reset(start, "start_configuration")
         with self._lock:
             self.robot, self.scene_name, self.object_spec, self.camera = robot, scene, object_spec, camera
             self._last_step_time = self.get_clock().now()

@@ -49,10 +49,25 @@ class FakeRobot:
     def time(self) -> float:
         return float(self.world.data.time)
 
-    def reset(self, q_arm: np.ndarray | None = None) -> None:
+    def checked_arm_configuration(self, q_arm, what: str) -> np.ndarray:
+        """q_arm as a float64 array; ValueError naming `what` unless it holds dof finite values
+        within the joint limits (1e-6 rad of slack)."""
+        q = np.asarray(q_arm, dtype=np.float64)
+        if q.shape != (self.arm.dof,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"{what} needs {self.arm.dof} finite values, got {q.tolist()}")
+        lower, upper = self.arm.lower.numpy(), self.arm.upper.numpy()
+        outside = [n for n, v, lo, hi in zip(self.arm.joint_names, q, lower, upper, strict=True)
+                   if not lo - 1e-6 <= v <= hi + 1e-6]
+        if outside:
+            raise ValueError(f"{what} is outside the joint limits of {', '.join(outside)}")
+        return q
+
+    def reset(self, q_arm: np.ndarray | None = None, what: str = "arm configuration") -> None:
+        """Everything back to rest: the arm at q_arm (home if None; checked, see
+        checked_arm_configuration), the hand open, no trajectory."""
+        q = self.arm.home.numpy() if q_arm is None else self.checked_arm_configuration(q_arm, what)
         w = self.world
         mujoco.mj_resetData(w.model, w.data)
-        q = self.arm.home.numpy() if q_arm is None else np.asarray(q_arm, dtype=np.float64)
         w.data.qpos[w.arm_qpos] = q
         w.data.ctrl[w.arm_ctrl] = q
         open_pose = self.check.hand.config.open_pose
@@ -153,13 +168,8 @@ class FakeRobot:
         """Open to the pre-grasp shape, move along joint-space lines to the pre-grasp pose
         (PREGRASP_BACKOFF_M back along the palm normal) and on to q_arm, close to the squeeze
         target, lift the wrist LIFT_HEIGHT_M straight up (IK branches nearest to q_arm)."""
-        q_arm = np.asarray(q_arm, dtype=np.float64)
+        q_arm = self.checked_arm_configuration(q_arm, "arm configuration")
         hand_joints = np.asarray(hand_joints, dtype=np.float64)
-        if q_arm.shape != (self.arm.dof,) or not np.all(np.isfinite(q_arm)):
-            raise ValueError(f"arm configuration needs {self.arm.dof} finite values, got {q_arm.tolist()}")
-        lower, upper = self.arm.lower.numpy(), self.arm.upper.numpy()
-        if np.any(q_arm < lower - 1e-6) or np.any(q_arm > upper + 1e-6):
-            raise ValueError("arm configuration is outside the joint limits")
         if hand_joints.shape != (len(self.world.hand_joint_names),):
             raise ValueError(f"hand joints need {len(self.world.hand_joint_names)} values")
         start_object = self.object_position()
