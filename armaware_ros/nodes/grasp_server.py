@@ -12,6 +12,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from armaware_interfaces.msg import GraspArray, Obstacle
@@ -100,9 +101,17 @@ class GraspServer(Node):
             pipeline = GraspPipeline.load(arm=self._p("arm"), scene=self._p("scene"), weights=self._p("weights"),
                                           sampler_config=self._p("sampler_config"))
         self.pipeline = pipeline
+        # Every generation (and the warm-up) runs on this one thread, whichever executor thread
+        # took the request: torch's OpenMP pool belongs to the thread that calls it, and a second
+        # calling thread on this 2-core CPU competes with the first one's spinning pool (a 40-
+        # candidate request ran 7 % slower on a thread other than the warm-up's). Requests queue
+        # here; on two cores running them side by side would not finish them sooner.
+        self._inference = ThreadPoolExecutor(max_workers=1, thread_name_prefix="grasp_inference")
         if self._p("warm_up"):
             self.get_logger().info("warming up (generations with and without joint proximity compile the kernels) ...")
-            self.get_logger().info(f"warm-up took {pipeline.warm_up(**self._generate_options()):.1f} s")
+            seconds = self._inference.submit(pipeline.warm_up, int(self._p("num_candidates")),
+                                             **self._generate_options()).result()
+            self.get_logger().info(f"warm-up took {seconds:.1f} s")
         self._lock = threading.Lock()
         self._latest_cloud: PointCloud2 | None = None
         self._latest_joints: JointState | None = None
@@ -125,6 +134,10 @@ class GraspServer(Node):
             f"grasp_server ready: arm={self._p('arm')} scene={self._p('scene')} method={self._p('method')} "
             f"service {self.resolve_service_name('~/generate_grasps')}"
         )
+
+    def destroy_node(self) -> None:
+        self._inference.shutdown(wait=True, cancel_futures=True)
+        super().destroy_node()
 
     def _p(self, name: str):
         return self.get_parameter(name).value
@@ -224,7 +237,7 @@ class GraspServer(Node):
         result = None
         try:
             request = self._build_request(msg)
-            result = self.pipeline.generate(request, **self._generate_options())
+            result = self._inference.submit(self.pipeline.generate, request, **self._generate_options()).result()
             response.grasps = to_grasp_msgs(result, stamp=self.get_clock().now().to_msg())
             response.candidates = int(result.candidates)
             response.feasible = int(result.num_feasible)
