@@ -10,25 +10,40 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import weakref
 from collections import defaultdict
 from contextlib import contextmanager
 
 import numpy as np
 import torch
 
+from armaware_ros.compiled import CompiledFunction
 from armaware_ros.guidance.arm_value import ArmConstraints, ArmValue, CostWeights
 from armaware_ros.guidance.options import SamplerOptions
 from armaware_ros.guidance.pose_gradient import (
     clip_norm,
-    gradient_at_pivot,
+    guidance_pose_step,
     palm_point_nullspace,
-    twist_step,
-    twist_step_to_vector,
     twist_to_vector_gradient,
 )
 from armaware_ros.guidance.result import SampleResult
 from armaware_ros.model.sampler import CloudConditioning, GraspSampler
 from armaware_ros.sim.hand_model import load_hand_config
+
+# With compile_constraints the per-step work around the constraint evaluation is compiled
+# too: in the service's fast mode (40 candidates, one guidance iteration) the pose step and the
+# joint regressor are ~150 small eager kernels per denoising step, 25 ms of a 136 ms request
+# (one-off A/B in process, 20 requests each: 136 -> 110 ms; the same samples to the bit).
+_compiled_pose_step = CompiledFunction(guidance_pose_step, "the guidance pose step", dynamic=None)
+_compiled_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _compiled_joint_prediction(regressor) -> CompiledFunction:
+    """`regressor.predict` through torch.compile, one per regressor module."""
+    if regressor not in _compiled_predictions:
+        _compiled_predictions[regressor] = CompiledFunction(regressor.predict, "the hand-joint regressor",
+                                                            dynamic=None)
+    return _compiled_predictions[regressor]
 
 
 class Timer:
@@ -117,8 +132,11 @@ class SamplingContext:
             return X
 
     def hand_joints(self, v: torch.Tensor) -> torch.Tensor:
+        predict = self.model.joint_regressor.predict
+        if self.options.compile_constraints:
+            predict = _compiled_joint_prediction(self.model.joint_regressor)
         with self.timer("predict_joints"), torch.inference_mode():
-            return self.model.joint_regressor.predict(v, self.cond.feature)
+            return predict(v, self.cond.feature)
 
     def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
                  hand_joints: torch.Tensor | None = None) -> ArmValue:
@@ -157,20 +175,15 @@ class SamplingContext:
 
     def pose_step(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
         """Twist gradient at the poses of v -> the descent step in metric pose units
-        (pose_gradient.twist_step), as a change of the normalized vectors (B, 9)."""
+        (pose_gradient.guidance_pose_step), as a change of the normalized vectors (B, 9)."""
         o = self.options
         with self.timer("conversion"):
-            T = self.cond.normalizer.to_matrix(v).double()
             if o.nullspace_projection:
+                T = self.cond.normalizer.to_matrix(v).double()
                 grad_twist = palm_point_nullspace(grad_twist, T, self.palm_point)
-            pivot = None
-            if o.guidance_pivot == "object":
-                pivot = self.cond.normalizer.centroid.double()
-                grad_twist = gradient_at_pivot(grad_twist, T, pivot)
-            xi = twist_step(grad_twist, o.pose_step_gain, o.guidance_length, o.max_step_m, o.max_step_rad)
-            xi = torch.where(torch.isfinite(xi).all(dim=-1, keepdim=True), xi, torch.zeros_like(xi))
-            dv = twist_step_to_vector(xi, v, self.cond.normalizer, pivot)
-            return torch.where(torch.isfinite(dv).all(dim=-1, keepdim=True), dv, torch.zeros_like(dv))
+            step = _compiled_pose_step if o.compile_constraints else guidance_pose_step
+            return step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale, o.pose_step_gain,
+                        o.guidance_length, o.max_step_m, o.max_step_rad, o.guidance_pivot == "object")
 
     # ---- the shared evaluation protocol -------------------------------------------------
     def _reach_ok(self, val: ArmValue) -> torch.Tensor:

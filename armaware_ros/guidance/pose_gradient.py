@@ -104,6 +104,24 @@ def twist_step_to_vector(xi: torch.Tensor, v: torch.Tensor, normalizer: PoseNorm
     return (normalizer.to_vector(apply_twist(T, xi.double(), pivot)) - normalizer.to_vector(T)).to(v.dtype)
 
 
+def guidance_pose_step(grad_twist: torch.Tensor, v: torch.Tensor, centroid: torch.Tensor, scale: float, gain: float,
+                       length_m: float, max_m: float | None, max_rad: float | None, about_object: bool) -> torch.Tensor:
+    """The guided sampler's step in pose units as a change of v (B, 9): the twist gradient
+    (B, 6) at the poses of v (normalizer of `centroid`, `scale`), taken about the object's
+    centroid (about_object) or each wrist origin, turned into the clipped descent twist
+    (twist_step) and applied exactly. Rows with a non-finite step get none. Plain tensor
+    arguments, so that torch.compile takes it as one graph (SamplingContext.pose_step)."""
+    normalizer = PoseNormalizer(centroid, scale)
+    pivot = None
+    if about_object:
+        pivot = centroid.double()
+        grad_twist = gradient_at_pivot(grad_twist, normalizer.to_matrix(v).double(), pivot)
+    xi = twist_step(grad_twist, gain, length_m, max_m, max_rad)
+    xi = torch.where(torch.isfinite(xi).all(dim=-1, keepdim=True), xi, torch.zeros_like(xi))
+    dv = twist_step_to_vector(xi, v, normalizer, pivot)
+    return torch.where(torch.isfinite(dv).all(dim=-1, keepdim=True), dv, torch.zeros_like(dv))
+
+
 def clip_norm(grad: torch.Tensor, max_norm: float | None) -> torch.Tensor:
     """Scale each row of grad (B, D) down to at most max_norm (None: unchanged)."""
     if max_norm is None:
