@@ -133,14 +133,14 @@ class ArmConstraints:
         requests from several threads. Falls back to `evaluate`, with a warning, if compiling fails."""
         if self._compiled_evaluate.failed:
             return self.evaluate(x, weights, **kwargs)
-        self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"))
+        self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)
         with self._compiled_lock:
             return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
 
-    def _check_inputs(self, x, q_cur, q_ref, hand_joints) -> None:
+    def _check_inputs(self, x, q_cur, q_ref, hand_joints, compiled: bool = False) -> None:
         """The validation `evaluate` does unless check=False: outside the compiled graph, whose
-        data-dependent raises would split it into nine."""
-        check_poses(x, "wrist poses")
+        data-dependent raises would split it into nine (compiled: the pose tests compiled too)."""
+        check_poses(x, "wrist poses", compiled=compiled)
         for q, what in ((q_cur, "q_cur"), (q_ref, "q_ref")):
             if q is not None:
                 check_joints(q, self.arm.dof, what)
