@@ -1,9 +1,9 @@
 """Sampling throughput: grasps per second of the guided sampler and of RS, and the breakdown.
 
-    python -m armaware_ros.evaluation.throughput --arms ur5,panda --scene s1 --candidates 1000 --steps 10
+    python -m armaware_ros.evaluation.throughput --arms ur5,panda --scene s1 --threads 2
 
 1000 candidates, T_N = 10, all constraints on, one cloud in the scene, best of --repeats
-runs on --threads torch threads. ms per feasible grasp = time / (number of candidates the
+runs on --threads torch threads (default 2: both cores of the target CPU, one sampling at a time). ms per feasible grasp = time / (number of candidates the
 sphere / IK model calls feasible); ms per successful grasp divides that by GSR taken from
 the arm's benchmark JSON of the same scene (docs/results/bench_<arm>_<scene>.json) when it
 exists. Writes docs/results/throughput.json.
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--candidates", type=int, default=1000)
     p.add_argument("--steps", type=int, default=10)
     p.add_argument("--repeats", type=int, default=2)
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--weights", default=None)
     p.add_argument("--synthetic-model", action="store_true")
