@@ -116,6 +116,31 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     assert eager.clearance.lt(0).any()  # the collision branch of the gradient is exercised
 
 
+def test_compiled_pose_step_and_joint_regressor_match_the_eager_ones(corridor_sampler):
+    """compile_constraints also compiles the guidance pose step and the hand-joint regressor:
+    the same steps (gradients over five orders of magnitude, a non-finite row zeroed) and joints."""
+    from armaware_ros.guidance import context
+
+    gen = torch.Generator().manual_seed(11)
+    v = torch.randn(24, 9, generator=gen)
+    grad = torch.randn(24, 6, generator=gen, dtype=torch.float64) * torch.logspace(-2, 3, 24, dtype=torch.float64)[:, None]
+    grad[3] = float("nan")
+    centroid = torch.tensor([0.6, 0.0, 0.1])
+    for about_object in (True, False):
+        args = (grad, v, centroid, 0.1, 5e-4, 0.1, 1e-3, 0.2, about_object)
+        eager = context.guidance_pose_step(*args)
+        compiled = context._compiled_pose_step(*args)
+        assert context._compiled_pose_step.compiled
+        torch.testing.assert_close(compiled, eager, rtol=1e-6, atol=1e-9)
+        assert torch.equal(eager[3], torch.zeros(9)) and eager.abs().sum() > 0
+    regressor = corridor_sampler.model.joint_regressor
+    feature = torch.randn(1, corridor_sampler.model.config.feature_dim, generator=gen)
+    predict = context._compiled_joint_prediction(regressor)
+    with torch.inference_mode():
+        torch.testing.assert_close(predict(v, feature), regressor.predict(v, feature), rtol=1e-6, atol=1e-6)
+    assert predict.compiled and context._compiled_joint_prediction(regressor) is predict
+
+
 @pytest.mark.parametrize("switch", [{}, {"use_collision": False}, {"use_reach": False}, {"use_joint": False}])
 def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
     """Clearances of branches that cannot be q* are skipped: g, q*, every term at q* and the
