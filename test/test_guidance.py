@@ -123,7 +123,8 @@ def test_compiled_pose_step_and_joint_regressor_match_the_eager_ones(corridor_sa
 
     gen = torch.Generator().manual_seed(11)
     v = torch.randn(24, 9, generator=gen)
-    grad = torch.randn(24, 6, generator=gen, dtype=torch.float64) * torch.logspace(-2, 3, 24, dtype=torch.float64)[:, None]
+    scales = torch.logspace(-2, 3, 24, dtype=torch.float64)[:, None]
+    grad = torch.randn(24, 6, generator=gen, dtype=torch.float64) * scales
     grad[3] = float("nan")
     centroid = torch.tensor([0.6, 0.0, 0.1])
     for about_object in (True, False):
