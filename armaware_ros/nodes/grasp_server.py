@@ -95,18 +95,20 @@ class GraspServer(Node):
             self.declare_parameter(name, default, descriptor)
         self.add_on_set_parameters_callback(self._validate_parameters)
 
+        # All torch work (loading, warm-up, every generation) runs on this one thread, whichever
+        # executor thread took the request. Each thread that calls torch's OpenMP code gets a
+        # thread pool of its own, and once two such pools exist on this 2-core CPU both run
+        # slower: a 40-candidate request took 128-133 ms on a thread other than the one that had
+        # loaded the model, 110-120 ms where one thread did everything (one-off in-process
+        # timings). Requests queue here; on two cores running them side by side is no faster.
+        self._inference = ThreadPoolExecutor(max_workers=1, thread_name_prefix="grasp_inference")
         if pipeline is None:
             from armaware_ros.pipeline import GraspPipeline
 
-            pipeline = GraspPipeline.load(arm=self._p("arm"), scene=self._p("scene"), weights=self._p("weights"),
-                                          sampler_config=self._p("sampler_config"))
+            pipeline = self._inference.submit(
+                GraspPipeline.load, arm=self._p("arm"), scene=self._p("scene"), weights=self._p("weights"),
+                sampler_config=self._p("sampler_config")).result()
         self.pipeline = pipeline
-        # Every generation (and the warm-up) runs on this one thread, whichever executor thread
-        # took the request: torch's OpenMP pool belongs to the thread that calls it, and a second
-        # calling thread on this 2-core CPU competes with the first one's spinning pool (a 40-
-        # candidate request ran 7 % slower on a thread other than the warm-up's). Requests queue
-        # here; on two cores running them side by side would not finish them sooner.
-        self._inference = ThreadPoolExecutor(max_workers=1, thread_name_prefix="grasp_inference")
         if self._p("warm_up"):
             self.get_logger().info("warming up (generations with and without joint proximity compile the kernels) ...")
             seconds = self._inference.submit(pipeline.warm_up, int(self._p("num_candidates")),
