@@ -32,8 +32,8 @@ from armaware_ros.sim.hand_model import load_hand_config
 
 # With compile_constraints the per-step work around the constraint evaluation is compiled
 # too: in the service's fast mode (40 candidates, one guidance iteration) the pose step and the
-# joint regressor are ~150 small eager kernels per denoising step, 25 ms of a 136 ms request
-# (one-off A/B in process, 20 requests each: 136 -> 110 ms; the same samples to the bit).
+# joint regressor are ~150 small eager kernels per denoising step (one-off A/B in process, 20
+# requests each: 121.6 -> 108.5 ms per request; the same samples to the bit).
 _compiled_pose_step = CompiledFunction(guidance_pose_step, "the guidance pose step", dynamic=None)
 _compiled_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
