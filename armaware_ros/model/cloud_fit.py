@@ -268,6 +268,6 @@ class HandCloudFit:
         touching[rows] = stopped & at_first(finger_hit)
         owner = self._joint_finger.to(torch.long).argmax(dim=0)  # finger of each joint
         in_finger = self._joint_finger.any(dim=0)
-        k = torch.where(in_finger, taken[:, owner], torch.zeros_like(taken[:, owner]))  # (R, dof)
+        k = torch.where(in_finger, taken[:, owner], 0)  # (R, dof): steps taken by each joint's finger
         q[rows] = Q.gather(1, k[:, None, :]).squeeze(1)
         return q, touching
