@@ -129,8 +129,9 @@ class ArmConstraints:
         of options): the same values, 2-3x faster for tens of poses, no faster for 1000
         (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
         more for the first new batch size, after which the batch dimension is symbolic.
-        Calls are serialized: dynamo's compilation is not thread-safe, and the service serves
-        requests from several threads. Falls back to `evaluate`, with a warning, if compiling fails."""
+        Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
+        share one ArmConstraints between threads (grasp_server runs all its torch work on one).
+        Falls back to `evaluate`, with a warning, if compiling fails."""
         if self._compiled_evaluate.failed:
             return self.evaluate(x, weights, **kwargs)
         self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)

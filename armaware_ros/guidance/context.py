@@ -139,9 +139,11 @@ class SamplingContext:
             return predict(v, self.cond.feature)
 
     def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
-                 hand_joints: torch.Tensor | None = None) -> ArmValue:
-        """g, q* (and grad g) at the poses of normalized vectors v (B, 9)."""
-        X = self.poses(v)
+                 hand_joints: torch.Tensor | None = None, poses: torch.Tensor | None = None) -> ArmValue:
+        """g, q* (and grad g) at the poses of normalized vectors v (B, 9). poses: self.poses(v)
+        where the caller has them already (used without the gradient only: the gradient needs
+        the degenerate flags of this v)."""
+        X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
         run = self.constraints.evaluate_compiled if self.options.compile_constraints else self.constraints.evaluate
@@ -199,27 +201,33 @@ class SamplingContext:
         x0 = x0.detach()
         joints = self.hand_joints(x0)
         lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
+        X = self.poses(x0)
         if o.fit_to_cloud and self.sampler.cloud_fit is not None:
             with self.timer("cloud_fit"):
-                fitted = self.sampler.cloud_fit.fit(self.poses(x0), joints, self.cond.points)
+                fitted = self.sampler.cloud_fit.fit(X, joints, self.cond.points)
                 x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
                 q_fit = fitted.joints.to(joints.dtype)
-            val_fit = self.evaluate(x_fit, lam, gradient=False, all_on=True, hand_joints=q_fit)
+            X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
                 # obstacle. Kept unless it turns a feasible grasp (sphere / IK verdict) infeasible.
-                val_raw = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
+                # Both versions in one evaluation: for tens of candidates its cost is per call.
+                B = x0.shape[0]
+                both = self.evaluate(torch.cat([x_fit, x0]), lam.repeat(2), gradient=False, all_on=True,
+                                     hand_joints=torch.cat([q_fit, joints]), poses=torch.cat([X_fit, X]))
+                val_fit, val_raw = _rows(both, slice(0, B)), _rows(both, slice(B, 2 * B))
                 keep = self._feasible(val_fit) | ~self._feasible(val_raw)
                 x0 = torch.where(keep[:, None], x_fit, x0)
                 joints = torch.where(keep[:, None], q_fit, joints)
+                X = torch.where(keep[:, None, None], X_fit, X)
                 val = _select(keep, val_fit, val_raw)
             else:
-                x0, joints, val = x_fit, q_fit, val_fit
+                val = self.evaluate(x_fit, lam, gradient=False, all_on=True, hand_joints=q_fit, poses=X_fit)
+                x0, joints, X = x_fit, q_fit, X_fit
         else:
-            val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints)
+            val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints, poses=X)
         with self.timer("evaluator"), torch.inference_mode():
             scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
-        X = self.poses(x0)
         reach_ok = self._reach_ok(val)
         colli_ok = val.clearance > 0
         arm = self.constraints.arm
@@ -252,6 +260,12 @@ class SamplingContext:
             hand_joint_names=list(arm.config.get("hand", {}).get("joint_names", [])),
             arm_joint_names=list(arm.joint_names),
         )
+
+
+def _rows(value: ArmValue, rows: slice) -> ArmValue:
+    """The candidates `rows` of an evaluation."""
+    return ArmValue(**{f.name: None if (x := getattr(value, f.name)) is None else x[rows]
+                       for f in dataclasses.fields(ArmValue)})
 
 
 def _select(mask: torch.Tensor, a: ArmValue, b: ArmValue) -> ArmValue:
