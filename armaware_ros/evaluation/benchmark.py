@@ -127,7 +127,7 @@ def _worker_state(task: dict):
         bench = load_bench_scene(task["scene"])
         _STATE.clear()
         _STATE.update(key=key, arm=arm, bench=bench, sampler=ArmAwareSampler(model, arm, bench.scene),
-                      collision=CollisionJudge(arm, bench.scene), grasp=GraspJudge())
+                      collision=CollisionJudge(arm, bench.scene), grasp=GraspJudge(), warmed=set())
     return _STATE
 
 
@@ -154,9 +154,18 @@ def evaluate_object(task: dict) -> dict:
     q_cur = bench.reference_configuration(st["arm"].name)
     out = {"meta": {"object": entry.id, "index": k, "placement": placement.tolist()}}
     for label, method, overrides in task["methods"]:
+        def run(method=method, overrides=overrides):
+            return sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=seed * 100003 + k,
+                                  method=method, options=overrides or None)
+
+        if label not in st["warmed"]:
+            # A method's first sampling in a worker compiles its kernels (seconds to minutes): run it
+            # once untimed so that ms/grasp is the steady cost. Sampling is deterministic, so the
+            # timed call below returns the same grasps.
+            run()
+            st["warmed"].add(label)
         start = time.perf_counter()
-        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=seed * 100003 + k,
-                             method=method, options=overrides or None)
+        res = run()
         sample_s = time.perf_counter() - start
         cf = st["collision"].collision_free(res.arm_joints, res.hand_joints)
         feasible = cf & res.reach_feasible
