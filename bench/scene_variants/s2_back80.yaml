@@ -1,0 +1,15 @@
+# Variant of config/scenes/s2_corner.yaml for the scene-geometry pilot
+# (bench/scene_variants.sh, docs/results.md "Scene variants"): back wall inner face x=0.80
+# (was 0.74); side wall and table extended to x=0.86. Not a benchmark scene.
+name: s2_back80
+frame: base
+support: stand
+placement:
+  x: [0.60, 0.64]
+  y: [0.10, 0.14]
+  yaw: [0.0, 6.283185307179586]
+obstacles:
+  - {id: table, type: box, size: [0.66, 0.9, 0.4], pose: {xyz: [0.53, 0.0, -0.2]}}
+  - {id: stand, type: box, size: [0.12, 0.12, 0.2], pose: {xyz: [0.62, 0.12, 0.1]}}
+  - {id: back_wall, type: box, size: [0.04, 1.0, 0.9], pose: {xyz: [0.82, 0.0, 0.45]}}
+  - {id: side_wall, type: box, size: [0.66, 0.04, 0.9], pose: {xyz: [0.53, 0.26, 0.45]}}
