@@ -153,10 +153,12 @@ class HandCloudFit:
 
     def _depth(self, T: torch.Tensor, q: torch.Tensor, points: torch.Tensor, support_z: float | None
                ) -> tuple[torch.Tensor, torch.Tensor]:
-        # contiguous coordinate rows: strided ones keep the compiled loop from vectorizing (4x slower)
-        px, py, pz = points.T.contiguous()
+        # contiguous coordinate rows: strided ones keep the compiled loop from vectorizing (4x slower).
+        # Fresh tensors, not views: dynamo guards on a view's base, whose size changes from call to
+        # call (slices of the candidates), and recompiles for it.
+        px, py, pz = (c.clone() for c in points.T)
         plane = torch.tensor(-torch.inf if support_z is None else support_z, dtype=T.dtype)
-        return self._depths(T.contiguous(), q.contiguous(), self._frame, self._R.to(T), self._t.to(T),
+        return self._depths(T.clone(), q.clone(), self._frame, self._R.to(T), self._t.to(T),
                             self._half.to(T), self._radius.to(T), px, py, pz, plane)
 
     @torch.no_grad()
