@@ -109,8 +109,9 @@ class KinematicTree:
         self.ancestors = torch.tensor(ancestors)
         self._cache: dict[tuple, tuple] = {}
         # Filled here for the CPU dtypes in use rather than on first use: a compiled caller's trace
-        # that inserts the entry guards on its absence, so the next call recompiles (the cloud fit
-        # compiled four times, ~6.5 s each, in every fresh process).
+        # that inserts the entry guards on its absence, so the next call recompiles (one of the
+        # cloud fit's three recompilations, ~6.5 s each, in every fresh process; the other two
+        # came from view inputs, see HandCloudFit._depth).
         for dtype in (torch.float32, torch.float64):
             self._constants(dtype, torch.device("cpu"))
         self._compiled = CompiledFunction(functools.partial(self.forward, fusible=True), "the forward kinematics")
