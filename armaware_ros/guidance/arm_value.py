@@ -124,17 +124,19 @@ class ArmConstraints:
         self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
         self._compiled_lock = threading.Lock()
 
-    def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, **kwargs) -> ArmValue:
+    def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, check: bool = True, **kwargs) -> ArmValue:
         """`evaluate` through torch.compile (one graph after the input checks, per combination
         of options): the same values, 2-3x faster for tens of poses, no faster for 1000
         (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
         more for the first new batch size, after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
         share one ArmConstraints between threads (grasp_server runs all its torch work on one).
-        Falls back to `evaluate`, with a warning, if compiling fails."""
+        Falls back to `evaluate`, with a warning, if compiling fails. check=False skips the input
+        validation, for callers whose inputs are valid by construction."""
         if self._compiled_evaluate.failed:
-            return self.evaluate(x, weights, **kwargs)
-        self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)
+            return self.evaluate(x, weights, check=check, **kwargs)
+        if check:
+            self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)
         with self._compiled_lock:
             return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
 

@@ -9,6 +9,7 @@ normalizer's poses are base-frame poses.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 import weakref
 from collections import defaultdict
@@ -146,7 +147,12 @@ class SamplingContext:
         X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
-        run = self.constraints.evaluate_compiled if self.options.compile_constraints else self.constraints.evaluate
+        run = self.constraints.evaluate
+        if self.options.compile_constraints:
+            # Without the input checks (a compiled call and two synchronizations, about 0.3 ms, a
+            # tenth of the evaluation at 40 candidates): self.poses repairs any non-rotation, q_cur
+            # was checked by the sampler, and the joints are the regressor's.
+            run = functools.partial(self.constraints.evaluate_compiled, check=False)
         with self.timer("constraints"):
             value = run(
                 X,
