@@ -53,3 +53,21 @@ def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):
         assert "guided" in after
     both = json.loads((tmp_path / "both.json").read_text())
     assert both["methods"]["rs"] == json.loads((tmp_path / "rs.json").read_text())["methods"]["rs"]
+
+
+def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_path):
+    """armaware-throughput --guided SPEC: the guided sampler runs with those options (recorded),
+    RS with the defaults, and no ms per successful grasp from the defaults' benchmark GSR."""
+    from armaware_ros.evaluation import throughput
+
+    out = tmp_path / "throughput.json"
+    assert throughput.main(["--arms", "ur5", "--scene", "s1", "--candidates", "8", "--steps", "2", "--repeats", "1",
+                            "--threads", "1", "--synthetic-model", "--guided", "guided[guidance_iterations=1]",
+                            "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["guided_options"] == {"guidance_iterations": 1}
+    ur5 = report["ur5"]
+    assert ur5["grasps_per_s"] > 0 and ur5["rs_grasps_per_s"] > 0
+    assert ur5["ms_per_successful_grasp"] is None and "gsr_source" not in ur5
+    with pytest.raises(SystemExit):
+        throughput.main(["--guided", "rs[kappa=5]", "--out", str(out)])

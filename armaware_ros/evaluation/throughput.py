@@ -8,6 +8,13 @@ time). ms per feasible grasp = time / (number of candidates the sphere / IK mode
 feasible); ms per successful grasp divides that by GSR taken from the arm's benchmark JSON
 of the same scene (docs/results/bench_<arm>_<scene>.json) when it exists. Writes
 docs/results/throughput.json.
+
+    python -m armaware_ros.evaluation.throughput --guided 'guided[guidance_iterations=1]' \
+        --out docs/results/throughput_1_iteration.json
+
+times the guided sampler with other options (the benchmark's method syntax); RS keeps the
+defaults, and ms per successful grasp is left out (the benchmark JSON's GSR is that of the
+defaults).
 """
 
 from __future__ import annotations
@@ -38,7 +45,8 @@ def _model(weights: str | None, synthetic: bool):
     return load_grasp_model(path), str(path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path)
 
 
-def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int) -> dict:
+def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int,
+            guided_options: dict | None = None) -> dict:
     from armaware_ros.evaluation.synthetic_model import box_cloud
     from armaware_ros.guidance import ArmAwareSampler
 
@@ -52,7 +60,9 @@ def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: i
         best, res = None, None
         for r in range(repeats):
             start = time.perf_counter()
-            res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method)
+            options = guided_options if method == "guided" and guided_options else None
+            res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method,
+                                   options=options)
             dt = time.perf_counter() - start
             if best is None or dt < best:
                 best, res = dt, res_r
@@ -78,17 +88,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--weights", default=None)
     p.add_argument("--synthetic-model", action="store_true")
+    p.add_argument("--guided", default="guided", metavar="SPEC",
+                   help="the guided sampler's options, e.g. 'guided[guidance_iterations=1,compile_constraints=true]'")
     p.add_argument("--out", default=str(REPO_ROOT / "docs" / "results" / "throughput.json"))
     args = p.parse_args(argv)
+    from armaware_ros.evaluation.benchmark import parse_method_spec
+
+    _, guided_method, guided_options = parse_method_spec(args.guided)
+    if guided_method != "guided":
+        p.error(f"--guided must name the guided method, got '{args.guided}'")
     torch.set_num_threads(args.threads)
     argv_list = sys.argv[1:] if argv is None else argv
     model, model_name = _model(args.weights, args.synthetic_model)
     report = {"command": "python -m armaware_ros.evaluation.throughput " + " ".join(map(shlex.quote, argv_list)),
               "model": model_name, "scene": load_bench_scene(args.scene).name, "candidates": args.candidates,
-              "steps": args.steps, "threads": args.threads}
+              "steps": args.steps, "threads": args.threads, "guided_options": guided_options}
     short = report["scene"].split("_")[0]
     for arm in args.arms.split(","):
-        m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed)
+        m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options)
         entry = {
             "grasps_per_s": m["guided"]["grasps_per_s"],
             "rs_grasps_per_s": m["rs"]["grasps_per_s"],
@@ -100,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             "rs": m["rs"],
         }
         bench = REPO_ROOT / "docs" / "results" / f"bench_{arm}_{short}.json"
-        if bench.is_file():
+        if bench.is_file() and not guided_options:
             b = json.loads(bench.read_text())
             for key, label in (("ms_per_successful_grasp", "guided"), ("rs_ms_per_successful_grasp", "rs")):
                 gsr = b["methods"].get(label, {}).get("GSR")
