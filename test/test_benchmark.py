@@ -58,11 +58,14 @@ def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):
 def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_path):
     """armaware-throughput --guided SPEC: the guided sampler runs with those options (recorded),
     RS with the defaults, and no ms per successful grasp from the defaults' benchmark GSR."""
+    import torch
+
     from armaware_ros.evaluation import throughput
 
     out = tmp_path / "throughput.json"
+    threads = str(torch.get_num_threads())  # main sets torch's thread count for the whole process
     assert throughput.main(["--arms", "ur5", "--scene", "s1", "--candidates", "8", "--steps", "2", "--repeats", "1",
-                            "--threads", "1", "--synthetic-model", "--guided", "guided[guidance_iterations=1]",
+                            "--threads", threads, "--synthetic-model", "--guided", "guided[guidance_iterations=1]",
                             "--out", str(out)]) == 0
     report = json.loads(out.read_text())
     assert report["guided_options"] == {"guidance_iterations": 1}
