@@ -109,6 +109,12 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     eager = c.evaluate(x, w, q_cur=q_cur)
     compiled = c.evaluate_compiled(x, w, q_cur=q_cur)
     assert c._compiled_evaluate.compiled, "the compiled path fell back to eager evaluation"
+    unchecked = c.evaluate_compiled(x, w, q_cur=q_cur, check=False)  # the sampler's call: the same graph
+    assert torch.equal(unchecked.f, compiled.f) and torch.equal(unchecked.grad_twist, compiled.grad_twist)
+    bad = x.clone()
+    bad[0, 0, 3] = float("nan")
+    with pytest.raises(ValueError, match="NaN"):
+        c.evaluate_compiled(bad, w, q_cur=q_cur)
     torch.testing.assert_close(compiled.branch, eager.branch)
     # the float32 clearance kernel may round differently inside the larger compiled graph
     torch.testing.assert_close(compiled.f, eager.f, rtol=1e-6, atol=1e-6)
