@@ -58,9 +58,9 @@ def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: i
     out = {}
     for method in ("guided", "rs"):
         best, res = None, None
+        options = guided_options if method == "guided" and guided_options else None
         for r in range(repeats):
             start = time.perf_counter()
-            options = guided_options if method == "guided" and guided_options else None
             res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method,
                                    options=options)
             dt = time.perf_counter() - start
