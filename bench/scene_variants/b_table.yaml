@@ -1,0 +1,11 @@
+# Variant of config/scenes/b_boundary.yaml for the B calibration pilot (bench/scene_variants.sh,
+# docs/results.md "Scene variants"): objects at x 0.84-0.87, support table. Not a benchmark scene.
+name: b_table
+frame: base
+support: table
+placement:
+  x: [0.84, 0.87]
+  y: [-0.02, 0.02]
+  yaw: [0.0, 6.283185307179586]
+obstacles:
+  - {id: table, type: box, size: [1.0, 1.2, 0.4], pose: {xyz: [0.75, 0.0, -0.2]}}

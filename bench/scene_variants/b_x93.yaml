@@ -1,0 +1,12 @@
+# Variant of config/scenes/b_boundary.yaml for the B calibration pilot (bench/scene_variants.sh,
+# docs/results.md "Scene variants"): objects at x 0.92-0.95, support stand (0.12 m square, 0.1 m tall). Not a benchmark scene.
+name: b_x93
+frame: base
+support: stand
+placement:
+  x: [0.92, 0.95]
+  y: [-0.02, 0.02]
+  yaw: [0.0, 6.283185307179586]
+obstacles:
+  - {id: table, type: box, size: [1.0, 1.2, 0.4], pose: {xyz: [0.75, 0.0, -0.2]}}
+  - {id: stand, type: box, size: [0.12, 0.12, 0.1], pose: {xyz: [0.935, 0.0, 0.05]}}

@@ -1,0 +1,31 @@
+"""The benchmark scenes and the pilot's variants (bench/scene_variants/) load as benchmark
+scenes, and every placement region lies on its support's top face."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from armaware_ros.evaluation.bench_scene import load_bench_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE_FILES = sorted((ROOT / "bench" / "scene_variants").glob("*.yaml")) + [
+    p for p in sorted((ROOT / "config" / "scenes").glob("*.yaml")) if "placement" in p.read_text()
+]
+
+
+def test_the_pilot_has_variants_of_s1_s2_and_b():
+    names = {p.stem for p in SCENE_FILES}
+    assert {"s1_corridor", "b_boundary", "s1_w22x45", "s2_s34b80", "b_x97s06", "b_table"} <= names
+
+
+@pytest.mark.parametrize("path", SCENE_FILES, ids=lambda p: p.stem)
+def test_placement_lies_on_the_support_top(path):
+    bench = load_bench_scene(path)
+    support = next(o for o in bench.scene.obstacles if o.id == bench.scene.support)
+    R, centre, half = support.pose[:3, :3], support.pose[:3, 3], np.asarray(support.size) / 2
+    for x in bench.x_range:
+        for y in bench.y_range:
+            local = R.T @ (np.array([x, y, bench.support_height]) - centre)
+            assert np.all(np.abs(local[:2]) <= half[:2] + 1e-9), f"{path.stem}: ({x}, {y}) is off the support"
+            assert local[2] == pytest.approx(half[2]), f"{path.stem}: objects do not stand on the support's top"
