@@ -42,6 +42,12 @@ def test_every_method_returns_the_documented_fields(results, method):
     np.testing.assert_array_equal(r.collision_free, r.min_clearance > 0)
     assert r.history["f_colli"].ndim == 2 and r.history["f_colli"].shape[1] == 24
     assert r.timings["constraints"] > 0 and r.arm_joint_names and len(r.hand_joint_names) == 16
+    # the eager evaluation's parts, consecutive inside the "constraints" total; RS and PD judge
+    # their samples without a gradient of g
+    names = ("ik", "fk", "clearance") + (("gradient",) if method in ("guided", "psr") else ())
+    parts = [r.timings[f"constraints.{p}"] for p in names]
+    assert min(parts) > 0 and sum(parts) <= r.timings["constraints"]
+    assert ("constraints.gradient" in r.timings) == (method in ("guided", "psr"))
 
 
 def test_projected_denoising_ends_on_the_arm(results):

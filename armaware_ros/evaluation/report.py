@@ -4,7 +4,7 @@
 
 The hand-written part of docs/results.md (method, scenes, protocol, targets, findings) is
 everything above the line MARKER; this command keeps it and regenerates everything below it
-from bench_*.json, sweep_*.json, case_study_*.json and throughput.json, each with the command
+from bench_*.json, sweep_*.json, case_study_*.json and throughput*.json, each with the command
 that produced it.
 """
 
@@ -59,11 +59,24 @@ def sweep_section(path: Path) -> list[str]:
     return lines + [""]
 
 
+def _breakdown(parts: dict[str, float]) -> str:
+    """'constraints 1.7 (ik 0.3, ...)': a component's timed parts ('<component>.<part>') after it."""
+    top = {k: v for k, v in parts.items() if "." not in k}
+    out = []
+    for name, seconds in top.items():
+        sub = {k.split(".", 1)[1]: v for k, v in parts.items() if k.startswith(name + ".")}
+        inner = f" ({', '.join(f'{k} {v:.3f}' for k, v in sub.items())})" if sub else ""
+        out.append(f"{name} {seconds:.3f}{inner}")
+    return ", ".join(out)
+
+
 def throughput_section(path: Path) -> list[str]:
     t = json.loads(path.read_text())
-    lines = ["### Throughput (`docs/results/throughput.json`)", "", f"`{t['command']}`", "",
+    options = t.get("guided_options") or {}
+    with_options = f", guided sampler with {options}" if options else ""
+    lines = [f"### Throughput (`{path.relative_to(REPO_ROOT)}`)", "", f"`{t['command']}`", "",
              f"{t['candidates']} candidates, T_N = {t['steps']}, scene {t['scene']}, {t['threads']} torch thread(s), "
-             f"model `{t['model']}`.", "",
+             f"model `{t['model']}`{with_options}.", "",
              "| Arm | guided grasps/s | RS grasps/s | guided ms / feasible | RS ms / feasible | "
              "guided ms / successful | RS ms / successful |", "|---|---|---|---|---|---|---|"]
     for arm in ("ur5", "panda"):
@@ -75,8 +88,7 @@ def throughput_section(path: Path) -> list[str]:
     lines += ["", "Time breakdown of one guided call (s):", ""]
     for arm in ("ur5", "panda"):
         if arm in t:
-            parts = ", ".join(f"{k} {v:.3f}" for k, v in t[arm]["guided"]["breakdown_s"].items())
-            lines.append(f"- {arm}: {parts}")
+            lines.append(f"- {arm}: {_breakdown(t[arm]['guided']['breakdown_s'])}")
     return lines + [""]
 
 
@@ -123,8 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     lines = [head, "", MARKER, "", "## Measured figures", "",
              "Generated from the JSON files under docs/results/ (each names the command that wrote it).", ""]
     lines += folder_sections(RESULTS)
-    if (RESULTS / "throughput.json").is_file():
-        lines += throughput_section(RESULTS / "throughput.json")
+    for path in sorted(RESULTS.glob("throughput*.json"), key=lambda p: (p.name != "throughput.json", p.name)):
+        lines += throughput_section(path)
     previous = RESULTS / "previous"
     if previous.is_dir():
         lines += ["## Earlier figures, not rerun", "",

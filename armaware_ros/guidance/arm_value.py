@@ -93,6 +93,11 @@ def rotation_log(R: torch.Tensor) -> torch.Tensor:
     return pkt.matrix_to_axis_angle(R)
 
 
+def _lap(laps, part: str) -> None:
+    if laps is not None:  # None in the compiled graph: nothing is traced
+        laps(part)
+
+
 def _gather(t: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
     """t (B, K, ...) -> (B, ...) at idx (B,)."""
     view = idx.view(-1, 1, *([1] * (t.dim() - 2))).expand(-1, 1, *t.shape[2:])
@@ -126,7 +131,8 @@ class ArmConstraints:
 
     def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, check: bool = True, **kwargs) -> ArmValue:
         """`evaluate` through torch.compile (one graph after the input checks, per combination
-        of options): the same values, 2-3x faster for tens of poses, no faster for 1000
+        of options): the same values, 2-3x faster for tens of poses; for 1000 no faster with the
+        UR5 (whose eager call prunes branches) and 23 % faster with the Panda
         (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
         more for the first new batch size, after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
@@ -237,6 +243,7 @@ class ArmConstraints:
         gradient: bool = True,
         prune_branches: bool | None = None,
         check: bool = True,
+        laps=None,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
@@ -249,9 +256,13 @@ class ArmConstraints:
         S1, UR5: 40 candidates 4 % slower pruned, 200 even, 1000 15 % faster). Off in the
         compiled evaluation, whose data-dependent row selection would split the graph.
         check=False skips the validation of the inputs (evaluate_compiled does it before).
+        laps: a guidance.context.Laps that times the parts "ik", "fk" (with the reach error),
+        "clearance" (hand and arm spheres against the scene SDF, the costs) and "gradient".
         """
         if check:
             self._check_inputs(x, q_cur, q_ref, hand_joints)
+        if laps is not None:
+            laps.restart()
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
         if prune_branches is None:
@@ -262,6 +273,7 @@ class ArmConstraints:
         sols = arm.ik(x, q_ref.to(dtype), check=False)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
         K = q.shape[1]
+        _lap(laps, "ik")
         fk = arm.fk(q)
         wf = arm.wrist_frame
         R_fk, p_fk = fk.R[..., wf, :, :], fk.p[..., wf, :]
@@ -279,6 +291,7 @@ class ArmConstraints:
             f_joint = torch.zeros(B, K, dtype=dtype)
         a, kappa = weights.alpha, weights.kappa
         w_reach, w_colli = a * weights.use_reach, (1.0 - a) * weights.use_collision
+        _lap(laps, "fk")
 
         # Collision: smallest clearance over the hand's spheres (once per pose) and the arm's (per branch).
         if self.use_hand_spheres:
@@ -321,6 +334,7 @@ class ArmConstraints:
             within_limits=((q_star >= lower - 1e-9) & (q_star <= upper + 1e-9)).all(-1),
             ik_solutions=q,
         )
+        _lap(laps, "clearance")
         if not gradient:
             return value
 
@@ -370,4 +384,5 @@ class ArmConstraints:
         value.grad_hard_twist = dfdx + indirect[:, 0]
         value.grad_soft_twist = indirect[:, 1]
         value.grad_twist = value.gradient_with(lam_c)
+        _lap(laps, "gradient")
         return value

@@ -53,6 +53,10 @@ class Timer:
     def __init__(self):
         self.seconds: dict[str, float] = defaultdict(float)
 
+    def laps(self, prefix: str) -> Laps:
+        """Consecutive parts of one component, recorded as '<prefix>.<part>'."""
+        return Laps(self.seconds, prefix)
+
     @contextmanager
     def __call__(self, name: str):
         start = time.perf_counter()
@@ -60,6 +64,23 @@ class Timer:
             yield
         finally:
             self.seconds[name] += time.perf_counter() - start
+
+
+class Laps:
+    """Wall time between consecutive marks: laps.restart(), then laps("part") at the end of each
+    part adds the time since the previous mark to seconds["<prefix>.part"]."""
+
+    def __init__(self, seconds: dict[str, float], prefix: str):
+        self.seconds, self.prefix = seconds, prefix
+        self.last = time.perf_counter()
+
+    def restart(self) -> None:
+        self.last = time.perf_counter()
+
+    def __call__(self, part: str) -> None:
+        now = time.perf_counter()
+        self.seconds[f"{self.prefix}.{part}"] += now - self.last
+        self.last = now
 
 
 def palm_point_of(arm) -> torch.Tensor:
@@ -88,6 +109,7 @@ class SamplingContext:
         self.q_cur = q_cur
         self.palm_point = palm_point
         self.timer = Timer()
+        self.constraint_laps = self.timer.laps("constraints")
 
     # ---- weights ------------------------------------------------------------------------
     def weights(self, lambda_c: torch.Tensor, all_on: bool = False) -> CostWeights:
@@ -147,7 +169,8 @@ class SamplingContext:
         X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
-        run = self.constraints.evaluate
+        # eager: the evaluation's parts (IK, FK, sphere clearance, gradient) are timed as well
+        run = functools.partial(self.constraints.evaluate, laps=self.constraint_laps)
         if self.options.compile_constraints:
             # Without the input checks (a compiled call and two synchronizations, about 0.3 ms, a
             # tenth of the evaluation at 40 candidates): self.poses repairs any non-rotation, q_cur
