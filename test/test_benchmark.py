@@ -74,3 +74,15 @@ def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_pat
     assert ur5["ms_per_successful_grasp"] is None and "gsr_source" not in ur5
     with pytest.raises(SystemExit):
         throughput.main(["--guided", "rs[kappa=5]", "--out", str(out)])
+
+
+def test_the_benchmark_gsr_applies_to_the_same_model_and_samples_only():
+    from armaware_ros.evaluation.throughput import benchmark_gsr_applies
+
+    bench = {"model": "models/grasp_model.pt"}
+    assert benchmark_gsr_applies({}, "models/grasp_model.pt", bench)
+    assert benchmark_gsr_applies({"compile_constraints": True}, "models/grasp_model.pt", bench)
+    assert not benchmark_gsr_applies({"compile_constraints": True, "guidance_iterations": 1},
+                                     "models/grasp_model.pt", bench)
+    assert not benchmark_gsr_applies({}, "synthetic", bench)
+    assert not benchmark_gsr_applies({}, "models/grasp_model.pt", {})

@@ -14,7 +14,9 @@ docs/results/throughput.json.
 
 times the guided sampler with other options (the benchmark's method syntax); RS keeps the
 defaults, and ms per successful grasp is left out (the benchmark JSON's GSR is that of the
-defaults).
+defaults), except for options that change how the samples are computed and not what they are
+(IMPLEMENTATION_OPTIONS: `compile_constraints`, the same samples to float rounding). It is left
+out, too, when the benchmark JSON was made with another model.
 """
 
 from __future__ import annotations
@@ -32,6 +34,14 @@ import torch
 from armaware_ros.evaluation.bench_scene import load_bench_scene
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
+# Sampler options that leave the samples as they are (to float rounding): the benchmark's GSR
+# still applies to a sampler run with them.
+IMPLEMENTATION_OPTIONS = frozenset({"compile_constraints"})
+
+
+def benchmark_gsr_applies(guided_options: dict | None, model_name: str, bench_report: dict) -> bool:
+    """Whether the GSR of a benchmark JSON describes the samples of this throughput run."""
+    return set(guided_options or {}) <= IMPLEMENTATION_OPTIONS and bench_report.get("model") == model_name
 
 
 def _model(weights: str | None, synthetic: bool):
@@ -117,8 +127,8 @@ def main(argv: list[str] | None = None) -> int:
             "rs": m["rs"],
         }
         bench = REPO_ROOT / "docs" / "results" / f"bench_{arm}_{short}.json"
-        if bench.is_file() and not guided_options:
-            b = json.loads(bench.read_text())
+        b = json.loads(bench.read_text()) if bench.is_file() else {}
+        if benchmark_gsr_applies(guided_options, model_name, b):
             for key, label in (("ms_per_successful_grasp", "guided"), ("rs_ms_per_successful_grasp", "rs")):
                 gsr = b["methods"].get(label, {}).get("GSR")
                 fr_ms = entry["ms_per_feasible_grasp" if label == "guided" else "rs_ms_per_feasible_grasp"]
