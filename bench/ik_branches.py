@@ -1,0 +1,56 @@
+"""Which IK branch q* comes from, for the guided sampler's grasps (docs/results.md, IK count).
+
+    python bench/ik_branches.py --arm ur5 --scene s1 --objects 40
+
+The benchmark's objects, placements, clouds and seeds (armaware_ros.evaluation.benchmark,
+seed 0), sampler defaults, 10 grasps per object. Prints, per branch index, how many grasps
+took q* from it, how many of those the sphere / IK model calls feasible and how many are
+feasible by MuJoCo's meshes and the reach check. UR5 branch k = 4 * shoulder + 2 * wrist + elbow
+(armaware_ros.kinematics.ik_ur): `num_ik_solutions: N` keeps branches 0 .. N-1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--arm", default="ur5")
+    p.add_argument("--scene", default="s1")
+    p.add_argument("--objects", type=int, default=40)
+    p.add_argument("--dataset", default="data/benchmark_objects")
+    p.add_argument("--model", default="models/grasp_model.pt")
+    args = p.parse_args()
+
+    import torch
+
+    from armaware_ros.data.dataset import load_manifest
+    from armaware_ros.evaluation import benchmark
+
+    torch.set_num_threads(1)
+    st = benchmark._worker_state({"arm": args.arm, "scene": args.scene, "model": args.model, "threads": 1})
+    bench, sampler = st["bench"], st["sampler"]
+    q_cur = bench.reference_configuration(st["arm"].name)
+    counts = {"all": Counter(), "sphere_feasible": Counter(), "mujoco_feasible": Counter()}
+    for k, entry in enumerate(load_manifest(Path(args.dataset)).split("test")[: args.objects]):
+        rng = np.random.default_rng([0, k])  # the benchmark's per-object stream for seed 0
+        placement = bench.placement(rng)
+        cloud = benchmark.object_cloud(entry, placement, rng)
+        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=k, method="guided")
+        mujoco = st["collision"].collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
+        for branch, sphere_ok, mujoco_ok in zip(res.ik_branch, res.feasible, mujoco, strict=True):
+            counts["all"][int(branch)] += 1
+            counts["sphere_feasible"][int(branch)] += int(sphere_ok)
+            counts["mujoco_feasible"][int(branch)] += int(mujoco_ok)
+    print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects,
+                      **{key: dict(sorted(c.items())) for key, c in counts.items()}}))
+
+
+if __name__ == "__main__":
+    main()
