@@ -1,12 +1,16 @@
 """Which IK branch q* comes from, for the guided sampler's grasps (docs/results.md, IK count).
 
     python bench/ik_branches.py --arm ur5 --scene s1 --objects 40
+    python bench/ik_branches.py --scene s1 --objects 40 --branches 2,3
+
 
 The benchmark's objects, placements, clouds and seeds (armaware_ros.evaluation.benchmark,
 seed 0), sampler defaults, 10 grasps per object. Prints, per branch index, how many grasps
 took q* from it, how many of those the sphere / IK model calls feasible and how many are
 feasible by MuJoCo's meshes and the reach check. UR5 branch k = 4 * shoulder + 2 * wrist + elbow
-(armaware_ros.kinematics.ik_ur): `num_ik_solutions: N` keeps branches 0 .. N-1.
+(armaware_ros.kinematics.ik_ur): `num_ik_solutions: N` keeps branches 0 .. N-1. --branches
+restricts the IK set to the listed branches (in that order) for sampling and judging alike,
+to see which pair of UR5 solutions the guidance can live with; FR (MuJoCo and reach) is printed.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ def main() -> None:
     p.add_argument("--objects", type=int, default=40)
     p.add_argument("--dataset", default="data/benchmark_objects")
     p.add_argument("--model", default="models/grasp_model.pt")
+    p.add_argument("--branches", default=None, help="comma-separated branch indices to keep (default: all)")
     args = p.parse_args()
 
     import torch
@@ -36,6 +41,9 @@ def main() -> None:
     torch.set_num_threads(1)
     st = benchmark._worker_state({"arm": args.arm, "scene": args.scene, "model": args.model, "threads": 1})
     bench, sampler = st["bench"], st["sampler"]
+    keep = None if args.branches is None else [int(b) for b in args.branches.split(",")]
+    if keep is not None:
+        _restrict_ik(sampler.arm, keep)
     q_cur = bench.reference_configuration(st["arm"].name)
     counts = {"all": Counter(), "sphere_feasible": Counter(), "mujoco_feasible": Counter()}
     for k, entry in enumerate(load_manifest(Path(args.dataset)).split("test")[: args.objects]):
@@ -45,11 +53,30 @@ def main() -> None:
         res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=k, method="guided")
         mujoco = st["collision"].collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
         for branch, sphere_ok, mujoco_ok in zip(res.ik_branch, res.feasible, mujoco, strict=True):
+            branch = int(branch) if keep is None else keep[int(branch)]  # index into the kept set
             counts["all"][int(branch)] += 1
             counts["sphere_feasible"][int(branch)] += int(sphere_ok)
             counts["mujoco_feasible"][int(branch)] += int(mujoco_ok)
-    print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects,
+    total = sum(counts["all"].values())
+    print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects, "branches": keep or "all",
+                      "FR_mujoco": round(100.0 * sum(counts["mujoco_feasible"].values()) / total, 1),
+                      "FR_spheres": round(100.0 * sum(counts["sphere_feasible"].values()) / total, 1),
                       **{key: dict(sorted(c.items())) for key, c in counts.items()}}))
+
+
+def _restrict_ik(arm, keep: list[int]) -> None:
+    """arm.ik returns only the branches `keep`, in that order (an instance override)."""
+    import torch
+
+    from armaware_ros.kinematics.ik_solutions import IkSolutions
+
+    solve, index = arm.ik, torch.tensor(keep, dtype=torch.long)
+
+    def ik(*args, **kwargs):
+        sols = solve(*args, **kwargs)
+        return IkSolutions(q=sols.q[:, index], exact=sols.exact[:, index], within_limits=sols.within_limits[:, index])
+
+    arm.ik = ik
 
 
 if __name__ == "__main__":
