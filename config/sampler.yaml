@@ -39,8 +39,8 @@ use_joint: true
 hand_spheres: true             # the hand's spheres (at x, with predicted joints) join the collision term
 # torch.compile the whole constraint evaluation (IK set, FK, clearance, costs, gradient) as one
 # graph. Pays for small batches, where the ~600 eager kernels' fixed cost dominates: 40 poses
-# 2-3x faster (the service). 1000 poses (armaware-throughput, eleventh session, paired in one
-# process): Panda 381 -> 470 grasps/s, UR5 447 -> 455 (its eager evaluation skips the clearance
+# 2-3x faster (the service). 1000 poses (bench/throughput_pair.py, eleventh session, three runs):
+# Panda 370-381 -> 470-473 grasps/s, UR5 447-491 -> 454-472 (its eager evaluation skips the clearance
 # of branches that cannot be q*, which a graph cannot). Compiles 30-90 s per variant on first use in a
 # process (with / without q_cur, with / without gradient) and once more at the first new batch
 # size, so it is off by default (grasp_server parameter compile_constraints).

@@ -132,7 +132,7 @@ class ArmConstraints:
     def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, check: bool = True, **kwargs) -> ArmValue:
         """`evaluate` through torch.compile (one graph after the input checks, per combination
         of options): the same values, 2-3x faster for tens of poses; for 1000 no faster with the
-        UR5 (whose eager call prunes branches) and 23 % faster with the Panda
+        UR5 (whose eager call prunes branches) and 23-28 % faster with the Panda
         (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
         more for the first new batch size, after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
