@@ -2,6 +2,7 @@
 
     python bench/ik_branches.py --arm ur5 --scene s1 --objects 40
     python bench/ik_branches.py --scene s1 --objects 40 --branches 2,3
+    python bench/ik_branches.py --scene s1 --objects 40 --first-by-q1 2
 
 
 The benchmark's objects, placements, clouds and seeds (armaware_ros.evaluation.benchmark,
@@ -11,6 +12,9 @@ feasible by MuJoCo's meshes and the reach check. UR5 branch k = 4 * shoulder + 2
 (armaware_ros.kinematics.ik_ur): `num_ik_solutions: N` keeps branches 0 .. N-1. --branches
 restricts the IK set to the listed branches (in that order) for sampling and judging alike,
 to see which pair of UR5 solutions the guidance can live with; FR (MuJoCo and reach) is printed.
+--first-by-q1 N keeps, per pose, the N solutions of smallest base angle q1 instead: a solver
+whose order varies from pose to pose (the paper's explanation of its IK-count collapse); the
+counts are then by position in that order, not by branch.
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ def main() -> None:
     p.add_argument("--dataset", default="data/benchmark_objects")
     p.add_argument("--model", default="models/grasp_model.pt")
     p.add_argument("--branches", default=None, help="comma-separated branch indices to keep (default: all)")
+    p.add_argument("--first-by-q1", type=int, default=None, metavar="N",
+                   help="keep the N solutions of smallest q1 per pose (an order that varies with the pose)")
     args = p.parse_args()
 
     import torch
@@ -44,6 +50,8 @@ def main() -> None:
     keep = None if args.branches is None else [int(b) for b in args.branches.split(",")]
     if keep is not None:
         _restrict_ik(sampler.arm, keep)
+    if args.first_by_q1 is not None:
+        _first_by_q1(sampler.arm, args.first_by_q1)
     q_cur = bench.reference_configuration(st["arm"].name)
     counts = {"all": Counter(), "sphere_feasible": Counter(), "mujoco_feasible": Counter()}
     for k, entry in enumerate(load_manifest(Path(args.dataset)).split("test")[: args.objects]):
@@ -58,7 +66,8 @@ def main() -> None:
             counts["sphere_feasible"][int(branch)] += int(sphere_ok)
             counts["mujoco_feasible"][int(branch)] += int(mujoco_ok)
     total = sum(counts["all"].values())
-    print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects, "branches": keep or "all",
+    kept = keep or (f"first {args.first_by_q1} by q1" if args.first_by_q1 else "all")
+    print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects, "branches": kept,
                       "FR_mujoco": round(100.0 * sum(counts["mujoco_feasible"].values()) / total, 1),
                       "FR_spheres": round(100.0 * sum(counts["sphere_feasible"].values()) / total, 1),
                       **{key: dict(sorted(c.items())) for key, c in counts.items()}}))
@@ -75,6 +84,23 @@ def _restrict_ik(arm, keep: list[int]) -> None:
     def ik(*args, **kwargs):
         sols = solve(*args, **kwargs)
         return IkSolutions(q=sols.q[:, index], exact=sols.exact[:, index], within_limits=sols.within_limits[:, index])
+
+    arm.ik = ik
+
+
+def _first_by_q1(arm, n: int) -> None:
+    """arm.ik returns, per pose, the n solutions of smallest q1, in that order."""
+    import torch
+
+    from armaware_ros.kinematics.ik_solutions import IkSolutions
+
+    solve = arm.ik
+
+    def ik(*args, **kwargs):
+        sols = solve(*args, **kwargs)
+        order = torch.argsort(sols.q[..., 0], dim=1, stable=True)[:, :n]  # (B, n)
+        q = sols.q.gather(1, order[..., None].expand(-1, -1, sols.q.shape[-1]))
+        return IkSolutions(q=q, exact=sols.exact.gather(1, order), within_limits=sols.within_limits.gather(1, order))
 
     arm.ik = ik
 
