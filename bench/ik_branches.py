@@ -4,7 +4,6 @@
     python bench/ik_branches.py --scene s1 --objects 40 --branches 2,3
     python bench/ik_branches.py --scene s1 --objects 40 --first-by-q1 2
 
-
 The benchmark's objects, placements, clouds and seeds (armaware_ros.evaluation.benchmark,
 seed 0), sampler defaults, 10 grasps per object. Prints, per branch index, how many grasps
 took q* from it, how many of those the sphere / IK model calls feasible and how many are
@@ -23,8 +22,6 @@ import argparse
 import json
 from collections import Counter
 from pathlib import Path
-
-import numpy as np
 
 
 def main() -> None:
@@ -49,22 +46,22 @@ def main() -> None:
     bench, sampler = st["bench"], st["sampler"]
     keep = None if args.branches is None else [int(b) for b in args.branches.split(",")]
     if keep is not None:
-        _restrict_ik(sampler.arm, keep)
+        index = torch.tensor(keep, dtype=torch.long)
+        _select_ik(sampler.arm, lambda q: index.expand(q.shape[0], -1))
     if args.first_by_q1 is not None:
-        _first_by_q1(sampler.arm, args.first_by_q1)
+        n = args.first_by_q1
+        _select_ik(sampler.arm, lambda q: torch.argsort(q[..., 0], dim=1, stable=True)[:, :n])
     q_cur = bench.reference_configuration(st["arm"].name)
     counts = {"all": Counter(), "sphere_feasible": Counter(), "mujoco_feasible": Counter()}
     for k, entry in enumerate(load_manifest(Path(args.dataset)).split("test")[: args.objects]):
-        rng = np.random.default_rng([0, k])  # the benchmark's per-object stream for seed 0
-        placement = bench.placement(rng)
-        cloud = benchmark.object_cloud(entry, placement, rng)
-        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=k, method="guided")
+        _, cloud, sample_seed = benchmark.object_request(bench, entry, k, seed=0)
+        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=sample_seed, method="guided")
         mujoco = st["collision"].collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
         for branch, sphere_ok, mujoco_ok in zip(res.ik_branch, res.feasible, mujoco, strict=True):
             branch = int(branch) if keep is None else keep[int(branch)]  # index into the kept set
-            counts["all"][int(branch)] += 1
-            counts["sphere_feasible"][int(branch)] += int(sphere_ok)
-            counts["mujoco_feasible"][int(branch)] += int(mujoco_ok)
+            counts["all"][branch] += 1
+            counts["sphere_feasible"][branch] += int(sphere_ok)
+            counts["mujoco_feasible"][branch] += int(mujoco_ok)
     total = sum(counts["all"].values())
     kept = keep or (f"first {args.first_by_q1} by q1" if args.first_by_q1 else "all")
     print(json.dumps({"arm": args.arm, "scene": bench.name, "objects": args.objects, "branches": kept,
@@ -73,32 +70,16 @@ def main() -> None:
                       **{key: dict(sorted(c.items())) for key, c in counts.items()}}))
 
 
-def _restrict_ik(arm, keep: list[int]) -> None:
-    """arm.ik returns only the branches `keep`, in that order (an instance override)."""
-    import torch
-
-    from armaware_ros.kinematics.ik_solutions import IkSolutions
-
-    solve, index = arm.ik, torch.tensor(keep, dtype=torch.long)
-
-    def ik(*args, **kwargs):
-        sols = solve(*args, **kwargs)
-        return IkSolutions(q=sols.q[:, index], exact=sols.exact[:, index], within_limits=sols.within_limits[:, index])
-
-    arm.ik = ik
-
-
-def _first_by_q1(arm, n: int) -> None:
-    """arm.ik returns, per pose, the n solutions of smallest q1, in that order."""
-    import torch
-
+def _select_ik(arm, choose) -> None:
+    """arm.ik returns, per pose, the solutions choose(q) picks: q (B, K, dof) -> indices (B, n)
+    (an instance override, for sampling and judging alike)."""
     from armaware_ros.kinematics.ik_solutions import IkSolutions
 
     solve = arm.ik
 
     def ik(*args, **kwargs):
         sols = solve(*args, **kwargs)
-        order = torch.argsort(sols.q[..., 0], dim=1, stable=True)[:, :n]  # (B, n)
+        order = choose(sols.q)
         q = sols.q.gather(1, order[..., None].expand(-1, -1, sols.q.shape[-1]))
         return IkSolutions(q=q, exact=sols.exact.gather(1, order), within_limits=sols.within_limits.gather(1, order))
 

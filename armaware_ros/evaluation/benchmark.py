@@ -140,6 +140,14 @@ def object_cloud(entry, placement: np.ndarray, rng: np.random.Generator, points:
     return cloud @ placement[:3, :3].T + placement[:3, 3]
 
 
+def object_request(bench, entry, index: int, seed: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """The benchmark's per-object draw: placement, partial cloud, and the sampling seed of object
+    `index` for run seed `seed` (the same for every method)."""
+    rng = np.random.default_rng([seed, index])
+    placement = bench.placement(rng)
+    return placement, object_cloud(entry, placement, rng), seed * 100003 + index
+
+
 def evaluate_object(task: dict) -> dict:
     """All methods on one object. Returns {label: per-grasp arrays, 'meta': ...}."""
     from armaware_ros.data.objects import ObjectEntry
@@ -148,14 +156,12 @@ def evaluate_object(task: dict) -> dict:
     bench, sampler = st["bench"], st["sampler"]
     entry = ObjectEntry.from_json(task["entry"])
     k, seed = task["index"], task["seed"]
-    rng = np.random.default_rng([seed, k])
-    placement = bench.placement(rng)
-    cloud = object_cloud(entry, placement, rng)
+    placement, cloud, sample_seed = object_request(bench, entry, k, seed)
     q_cur = bench.reference_configuration(st["arm"].name)
     out = {"meta": {"object": entry.id, "index": k, "placement": placement.tolist()}}
     for label, method, overrides in task["methods"]:
         def run(method=method, overrides=overrides):
-            return sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=seed * 100003 + k,
+            return sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=sample_seed,
                                   method=method, options=overrides or None)
 
         if label not in st["warmed"]:

@@ -114,9 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                "arm": args.arm, "object": entry.id, "model": model_name, "scenes": {}}
     for scene_key in SCENES:
         bench = load_bench_scene(scene_key)
-        rng = np.random.default_rng([args.seed, args.object])
-        placement = bench.placement(rng)
-        cloud = benchmark.object_cloud(entry, placement, rng)
+        placement, cloud, _ = benchmark.object_request(bench, entry, args.object, args.seed)
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)
         runs = {m: sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=args.seed, method=m,

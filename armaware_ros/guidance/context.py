@@ -169,13 +169,13 @@ class SamplingContext:
         X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
-        # eager: the evaluation's parts (IK, FK, sphere clearance, gradient) are timed as well
-        run = functools.partial(self.constraints.evaluate, laps=self.constraint_laps)
         if self.options.compile_constraints:
             # Without the input checks (a compiled call and two synchronizations, about 0.3 ms, a
             # tenth of the evaluation at 40 candidates): self.poses repairs any non-rotation, q_cur
             # was checked by the sampler, and the joints are the regressor's.
             run = functools.partial(self.constraints.evaluate_compiled, check=False)
+        else:  # eager: the evaluation's parts (IK, FK, sphere clearance, gradient) are timed as well
+            run = functools.partial(self.constraints.evaluate, laps=self.constraint_laps)
         with self.timer("constraints"):
             value = run(
                 X,
