@@ -3,12 +3,20 @@
     python -m armaware_ros.evaluation.case_study --arm ur5 [--synthetic-model]
 
 For S1 (collision), B (reachability) and R (joint proximity): one test object placed in
-the scene, the same initial noise for `guided` and `rs`, the constraint losses at q* of
-x0_hat over the denoising steps (docs/images/case_study_<arm>_<scene>_losses.png and
-docs/results/case_study_<arm>.json with the per-step means), and for S1 MuJoCo offscreen
-renders of one start noise denoised with and without guidance (the guided run's feasible
-candidate closest to the object, and the same candidate of RS)
+the scene, the same initial noise for `guided` and `rs`, and the constraint losses at q* of
+x0_hat over the denoising steps, then of the finished sample ("end"); for collision the
+penetration max(0, -clearance), which is zero when clear. The paper draws one
+start noise per scene; which one is ours is fixed by a rule that does not look at the
+curves: the first start noise (by index) that RS leaves infeasible and the guidance makes
+feasible ("resolved"), and the first that both leave infeasible ("unresolved"), with the
+counts of each beside them. Outputs: docs/images/case_study_<arm>_<scene>_losses.png (mean
+over the candidates, and the two cases), docs/results/case_study_<arm>.json, and for S1
+MuJoCo offscreen renders of the resolved case denoised with and without guidance
 (docs/images/case_study_<arm>_s1_<method>.png).
+
+The losses are those of the denoising: the samples are judged as they leave it, without
+the cloud fit that the benchmark applies to every method afterwards (`--fit` judges and
+renders the fitted grasps instead; the curves do not change).
 """
 
 from __future__ import annotations
@@ -69,6 +77,37 @@ def render_robot(arm, scene, q_arm, q_hand, object_parts, object_pose, path: Pat
     return path
 
 
+FINAL_VALUES = {"f_reach": "f_reach", "f_colli": "f_colli", "f_joint": "f_joint", "clearance": "min_clearance"}
+
+
+# What the figure draws for the collision constraint: the penetration max(0, -clearance), which is
+# zero exactly when the spheres are clear. f_colli, its softplus surrogate, is log(2) / kappa at
+# contact and 1/kappa log(1 + e^-kappa d) beyond: 5 mm of clearance still leave 0.005 (kappa 100).
+PLOTTED = ("penetration", "f_reach", "f_joint")
+
+
+def loss_curves(result) -> dict[str, np.ndarray]:
+    """(T_N + 1, B) per loss: the history of the denoising steps, then the finished sample's
+    value; and the penetration (m) from the clearance."""
+    curves = {k: np.vstack([result.history[k], getattr(result, final)[None]]) for k, final in FINAL_VALUES.items()}
+    curves["penetration"] = np.maximum(0.0, -curves["clearance"])
+    return curves
+
+
+def representative_cases(guided_feasible: np.ndarray, rs_feasible: np.ndarray) -> dict:
+    """The start noises to draw, by a rule fixed before the curves are seen: the first index
+    that RS leaves infeasible and the guidance makes feasible (`resolved`), the first that
+    both leave infeasible (`unresolved`); None where there is none. With the counts."""
+    rs_bad = ~np.asarray(rs_feasible, dtype=bool)
+    guided_ok = np.asarray(guided_feasible, dtype=bool)
+    resolved = np.flatnonzero(rs_bad & guided_ok)
+    unresolved = np.flatnonzero(rs_bad & ~guided_ok)
+    return {"candidates": int(rs_bad.size), "rs_infeasible": int(rs_bad.sum()),
+            "resolved_by_guidance": int(resolved.size), "broken_by_guidance": int((~rs_bad & ~guided_ok).sum()),
+            "resolved": int(resolved[0]) if resolved.size else None,
+            "unresolved": int(unresolved[0]) if unresolved.size else None}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="armaware-case-study", description=__doc__.split("\n\n")[0])
     p.add_argument("--arm", default="ur5")
@@ -78,11 +117,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--weights", default=None)
     p.add_argument("--synthetic-model", action="store_true")
     p.add_argument("--no-render", action="store_true")
+    p.add_argument("--fit", action="store_true", help="judge and render the grasps after the cloud fit")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="sampler option override for the guided run (repeatable)")
     p.add_argument("--tag", default="", help="suffix of the output files, e.g. 'strong'")
+    p.add_argument("--results", default=str(benchmark.RESULTS_DIR), help="folder of the JSON")
+    p.add_argument("--images", default=str(benchmark.IMAGES_DIR), help="folder of the PNGs")
     args = p.parse_args(argv)
     argv_list = sys.argv[1:] if argv is None else argv
+    if args.candidates < 1:
+        raise SystemExit(f"--candidates must be positive, got {args.candidates}")
     import torch
 
     from armaware_ros.data.dataset import load_manifest
@@ -108,40 +152,51 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"--set {item!r}: expected KEY=VALUE")
         k, v = item.split("=", 1)
         overrides[k.strip()] = benchmark._parse_value(v.strip())
+    results_dir, images_dir = Path(args.results), Path(args.images)
+    results_dir.mkdir(parents=True, exist_ok=True)
     suffix = f"_{args.tag}" if args.tag else ""
-    entry = load_manifest().split("test")[args.object]
+    test_split = load_manifest().split("test")
+    if not 0 <= args.object < len(test_split):
+        raise SystemExit(f"--object {args.object}: the test split has {len(test_split)} objects")
+    entry = test_split[args.object]
     summary = {"command": "python -m armaware_ros.evaluation.case_study " + " ".join(map(shlex.quote, argv_list)),
-               "arm": args.arm, "object": entry.id, "model": model_name, "scenes": {}}
+               "arm": args.arm, "object": entry.id, "model": model_name, "candidates": args.candidates,
+               "cloud_fit": args.fit, "scenes": {}}
+    fit = {"fit_to_cloud": args.fit}
     for scene_key in SCENES:
         bench = load_bench_scene(scene_key)
         placement, cloud, _ = benchmark.object_request(bench, entry, args.object, args.seed)
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)
         runs = {m: sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=args.seed, method=m,
-                                  options=(overrides or None) if m == "guided" else None, record_history=True)
+                                  options={**fit, **overrides} if m == "guided" else fit, record_history=True)
                 for m in ("guided", "rs")}
+        curves = {m: loss_curves(r) for m, r in runs.items()}
+        cases = representative_cases(runs["guided"].feasible, runs["rs"].feasible)
         short = bench.name.split("_")[0]
-        plot_loss_curves({m: r.history for m, r in runs.items()},
-                         benchmark.IMAGES_DIR / f"case_study_{args.arm}{suffix}_{short}_losses.png",
-                         f"{args.arm} in {bench.name}, {entry.id}, {args.candidates} candidates, same start noise")
+        plot_loss_curves(curves, images_dir / f"case_study_{args.arm}{suffix}_{short}_losses.png",
+                         f"{args.arm} in {bench.name}, {entry.id}, {args.candidates} candidates, same start noise",
+                         cases={k: cases[k] for k in ("resolved", "unresolved")}, last_is_final=True, keys=PLOTTED)
+        cases["curves"] = {case: {m: {k: c[k][:, cases[case]].tolist() for k in c} for m, c in curves.items()}
+                           for case in ("resolved", "unresolved") if cases[case] is not None}
         summary["scenes"][bench.name] = {
-            m: {"feasible_pct": 100.0 * float(r.feasible.mean()),
-                **{k: r.history[k].mean(axis=1).tolist() for k in ("f_reach", "f_colli", "f_joint", "clearance")}}
-            for m, r in runs.items()}
-        if scene_key == "s1" and not args.no_render:
-            # One start noise, denoised both ways: the guided candidate whose palm ends closest to
-            # the object among its feasible ones, and the same candidate index without guidance.
-            g = runs["guided"]
-            gap = np.linalg.norm(g.wrist_poses[:, :3, 3] - cloud.mean(axis=0), axis=1) + 10.0 * ~g.feasible
-            i = int(np.argmin(gap))
+            **{m: {"feasible_pct": 100.0 * float(r.feasible.mean()), **{k: c.mean(axis=1).tolist() for k, c in
+                                                                       curves[m].items()}}
+               for m, r in runs.items()},
+            "cases": cases}
+        if scene_key == "s1" and not args.no_render and cases["resolved"] is not None:
+            i = cases["resolved"]
             summary["rendered_candidate"] = i
             for m, r in runs.items():
                 render_robot(arm, bench.scene, r.arm_joints[i], r.hand_joints[i], convex_parts(entry), placement,
-                             benchmark.IMAGES_DIR / f"case_study_{args.arm}{suffix}_s1_{m}.png")
+                             images_dir / f"case_study_{args.arm}{suffix}_s1_{m}.png")
     summary["guided_overrides"] = overrides
-    out = benchmark.RESULTS_DIR / f"case_study_{args.arm}{suffix}.json"
+    out = results_dir / f"case_study_{args.arm}{suffix}.json"
     out.write_text(json.dumps(summary, indent=2) + "\n")
-    print(json.dumps({s: {m: v["feasible_pct"] for m, v in d.items()} for s, d in summary["scenes"].items()}))
+    print(json.dumps({s: {"feasible %": {m: d[m]["feasible_pct"] for m in ("guided", "rs")},
+                          "resolved": f"{d['cases']['resolved_by_guidance']} of {d['cases']['rs_infeasible']}"}
+                      for s, d in summary["scenes"].items()}))
+    print(f"wrote {out}")
     return 0
 
 

@@ -39,25 +39,52 @@ def plot_metric_bars(report: dict, path: str | Path) -> Path:
     return path
 
 
-def plot_loss_curves(histories: dict[str, dict], path: str | Path, title: str = "") -> Path:
+def plot_loss_curves(curves: dict[str, dict], path: str | Path, title: str = "",
+                     cases: dict[str, int] | None = None, last_is_final: bool = False,
+                     keys: tuple[str, ...] = ("f_colli", "f_reach", "f_joint")) -> Path:
     """Constraint losses at q* over the denoising steps (the paper's case-study panels).
 
-    histories: {method label: SampleResult.history}; each loss is averaged over the
-    candidates and normalized by its largest value over all methods."""
+    curves: {method label: {loss key: (steps, B) array}}, e.g. SampleResult.history. The top
+    row averages each loss over the candidates; with `cases` ({case label: candidate index}) a
+    second row draws those candidates alone (one start noise per case, every method), as the
+    paper's figure does. Each panel is normalized by its largest value. last_is_final: the last
+    row of every array is the finished sample rather than a denoising step. keys: the losses to
+    draw, those that are zero throughout left out."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    keys = [k for k in ("f_colli", "f_reach", "f_joint")
-            if any(k in h and float(np.abs(h[k]).max()) > 0 for h in histories.values())]
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.6 * len(keys), 3.0), squeeze=False)
-    for ax, key in zip(axes[0], keys, strict=True):
-        peak = max(float(np.max(h[key].mean(axis=1))) for h in histories.values()) or 1.0
-        for label, h in histories.items():
-            steps = np.arange(1, h[key].shape[0] + 1)
-            ax.plot(steps, h[key].mean(axis=1) / peak, marker="o", ms=3, label=label)
+    keys = [k for k in keys if any(k in h and float(np.abs(h[k]).max()) > 0 for h in curves.values())]
+    cases = {label: i for label, i in (cases or {}).items() if i is not None}
+    rows = 2 if cases else 1
+    fig, axes = plt.subplots(rows, len(keys), figsize=(3.6 * len(keys), 3.0 * rows), squeeze=False)
+    colours = {label: f"C{n}" for n, label in enumerate(curves)}
+    styles = ("-", "--", ":", "-.")
+
+    def axis(ax, key, n_steps, heading):
+        ticks = np.arange(1, n_steps + 1)
+        labels = [str(t) for t in ticks]
+        if last_is_final:
+            labels[-1] = "end"
+        ax.set_xticks(ticks, labels, fontsize=7)
         ax.set_xlabel("denoising step (T_N ... 1)")
-        ax.set_title(f"normalized {key}", fontsize=9)
+        ax.set_title(f"{heading}normalized {key}", fontsize=9)
         ax.set_ylim(bottom=0)
         ax.legend(fontsize=7)
+
+    for ax, key in zip(axes[0], keys, strict=True):
+        peak = max(float(np.max(h[key].mean(axis=1))) for h in curves.values()) or 1.0
+        for label, h in curves.items():
+            steps = np.arange(1, h[key].shape[0] + 1)
+            ax.plot(steps, h[key].mean(axis=1) / peak, marker="o", ms=3, label=label, color=colours[label])
+        axis(ax, key, h[key].shape[0], "mean, ")
+    if cases:
+        for ax, key in zip(axes[1], keys, strict=True):
+            peak = max(float(np.max(h[key][:, i])) for h in curves.values() for i in cases.values()) or 1.0
+            for (case, i), style in zip(cases.items(), styles, strict=False):  # at most len(styles) cases
+                for label, h in curves.items():
+                    steps = np.arange(1, h[key].shape[0] + 1)
+                    ax.plot(steps, h[key][:, i] / peak, style, marker="o", ms=3, color=colours[label],
+                            label=f"{label}, {case} #{i}")
+            axis(ax, key, h[key].shape[0], "one start noise, ")
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()

@@ -92,16 +92,47 @@ def throughput_section(path: Path) -> list[str]:
     return lines + [""]
 
 
+def _case_cell(cases: dict, name: str) -> str:
+    """One case-study case: its index and the finished sample's losses, guided / RS."""
+    if cases[name] is None:
+        return "none"
+    g, r = cases["curves"][name]["guided"], cases["curves"][name]["rs"]
+    return (f"#{cases[name]}: clearance {1000 * g['clearance'][-1]:.1f} / {1000 * r['clearance'][-1]:.1f} mm, "
+            f"f_colli {g['f_colli'][-1]:.4f} / {r['f_colli'][-1]:.4f}, "
+            f"f_reach {g['f_reach'][-1]:.5f} / {r['f_reach'][-1]:.5f}"
+            + (f", f_joint {g['f_joint'][-1]:.3f} / {r['f_joint'][-1]:.3f}" if r["f_joint"][-1] else ""))
+
+
 def case_section(path: Path) -> list[str]:
     c = json.loads(path.read_text())
+    judged = "after the cloud fit" if c.get("cloud_fit") else "as they leave the denoising (no cloud fit)"
     lines = [f"### Case study ({c['arm']}, object {c['object']}, `{path.relative_to(REPO_ROOT)}`)", "",
-             f"`{c['command']}`", "", "| Scene | method | feasible % | f_colli first -> last step | "
-             "f_reach first -> last | f_joint first -> last |", "|---|---|---|---|---|---|"]
+             f"`{c['command']}`", "", f"Grasps judged {judged}; losses at q* of x0_hat at the first step, and of the "
+             "finished sample (end); mean over the candidates.", "",
+             "| Scene | method | feasible % | penetration (mm) first -> end | f_colli first -> end | "
+             "f_reach first -> end | f_joint first -> end |", "|---|---|---|---|---|---|---|"]
     for scene, d in c["scenes"].items():
         for m, v in d.items():
-            lines.append(f"| {scene} | {m} | {_fmt(v['feasible_pct'])} | {v['f_colli'][0]:.4f} -> "
+            if m == "cases":
+                continue
+            pen = (f"{1000 * v['penetration'][0]:.1f} -> {1000 * v['penetration'][-1]:.1f}"
+                   if "penetration" in v else "-")
+            lines.append(f"| {scene} | {m} | {_fmt(v['feasible_pct'])} | {pen} | {v['f_colli'][0]:.4f} -> "
                          f"{v['f_colli'][-1]:.4f} | {v['f_reach'][0]:.4f} -> {v['f_reach'][-1]:.4f} | "
                          f"{v['f_joint'][0]:.4f} -> {v['f_joint'][-1]:.4f} |")
+    if any("cases" in d for d in c["scenes"].values()):
+        lines += ["", "One start noise per case (the paper's panels): `resolved` is the first start noise that RS "
+                  "leaves infeasible and the guidance makes feasible, `unresolved` the first that both leave "
+                  "infeasible. Losses of the finished sample, guided / RS:", "",
+                  "| Scene | RS infeasible | made feasible by guidance | made infeasible by guidance | "
+                  "resolved case | unresolved case |", "|---|---|---|---|---|---|"]
+        for scene, d in c["scenes"].items():
+            k = d.get("cases")
+            if k is None:
+                continue
+
+            lines.append(f"| {scene} | {k['rs_infeasible']} of {k['candidates']} | {k['resolved_by_guidance']} | "
+                         f"{k['broken_by_guidance']} | {_case_cell(k, 'resolved')} | {_case_cell(k, 'unresolved')} |")
     if c.get("guided_overrides"):
         lines += ["", f"Guided run with {c['guided_overrides']}."]
     stem = path.stem.replace("case_study_", "")

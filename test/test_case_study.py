@@ -1,0 +1,46 @@
+"""The case-study command: which start noises it draws, and what its JSON and figures hold."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from armaware_ros.evaluation.case_study import main, representative_cases
+
+
+def test_cases_are_the_first_start_noises_rs_leaves_infeasible():
+    guided = np.array([True, False, True, True, False, True])
+    rs = np.array([True, False, False, False, False, False])
+    cases = representative_cases(guided, rs)
+    assert cases["resolved"] == 2 and cases["unresolved"] == 1
+    assert cases["candidates"] == 6 and cases["rs_infeasible"] == 5
+    assert cases["resolved_by_guidance"] == 3 and cases["broken_by_guidance"] == 0
+    broken = representative_cases(np.array([False, True]), np.array([True, True]))
+    assert broken["resolved"] is None and broken["unresolved"] is None and broken["broken_by_guidance"] == 1
+
+
+def test_shipped_model_run_writes_the_curves_and_the_guidance_clears_more(tmp_path, capsys):
+    assert main(["--arm", "ur5", "--candidates", "16", "--no-render", "--results", str(tmp_path),
+                 "--images", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "case_study_ur5.json").read_text())
+    assert summary["cloud_fit"] is False and summary["candidates"] == 16
+    assert set(summary["scenes"]) == {"s1_corridor", "b_boundary", "r_shelf_reference"}
+    for scene, d in summary["scenes"].items():
+        assert (tmp_path / f"case_study_ur5_{scene.split('_')[0]}_losses.png").stat().st_size > 1000
+        guided, rs = d["guided"], d["rs"]
+        assert len(guided["penetration"]) == 11  # T_N = 10 steps, then the finished sample
+        # The same start noise: the first x0_hat is evaluated before any guidance step.
+        for key in ("f_colli", "f_reach", "f_joint", "penetration"):
+            assert guided[key][0] == rs[key][0], (scene, key)
+        cases = d["cases"]
+        if cases["resolved"] is not None:  # feasible means clear of the scene: no penetration left
+            curves = cases["curves"]["resolved"]
+            assert curves["guided"]["penetration"][-1] == 0.0
+            assert curves["guided"]["penetration"][0] == curves["rs"]["penetration"][0]
+    s1 = summary["scenes"]["s1_corridor"]
+    assert s1["guided"]["penetration"][-1] < 0.7 * s1["rs"]["penetration"][-1]
+    assert s1["cases"]["resolved_by_guidance"] > 0
+    r = summary["scenes"]["r_shelf_reference"]
+    assert r["guided"]["f_joint"][-1] < 0.7 * r["rs"]["f_joint"][-1]
+    assert "wrote" in capsys.readouterr().out
