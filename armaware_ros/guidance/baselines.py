@@ -1,6 +1,6 @@
 """Baselines on the same backbone, gradients and evaluation protocol as the guided sampler.
 
-- RS, rejection sampling: plain DDIM from p_theta (guided_sampler.denoise with guided=False);
+- RS, rejection sampling: plain DDIM from p_theta (denoising.denoise with guided=False);
   infeasible candidates are rejected by the common evaluation.
 - PD, projected denoising (after Ko et al. 2025): each candidate carries a joint
   configuration q. At every step the model's x0_hat is projected onto the linearized
@@ -26,14 +26,13 @@ import torch
 
 from armaware_ros.guidance.arm_value import rotation_log
 from armaware_ros.guidance.context import History, SamplingContext
+from armaware_ros.guidance.denoising import denoise, guidance_enabled
 from armaware_ros.kinematics.tree import FkResult
 
 PD_MARGIN_M = 0.01  # clearance the linearized collision constraint asks for
 
 
 def refine_after_sampling(ctx: SamplingContext, x_T: torch.Tensor, record: bool) -> tuple[torch.Tensor, dict]:
-    from armaware_ros.guidance.guided_sampler import denoise, guidance_enabled
-
     o = ctx.options
     x0, _ = denoise(ctx, x_T, guided=False, record=False)
     lam = torch.full((x0.shape[0],), o.lambda_c_init, dtype=torch.float64)

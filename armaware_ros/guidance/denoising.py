@@ -1,0 +1,83 @@
+"""The DDIM denoising loop, unguided (RS) or guided (paper Algorithm 1).
+
+Algorithm 1, per step t = T_N .. 1: x_{t-1}^DDIM and x0_hat from the model; the IK set
+Q(x0_hat), f and q* = argmin f; lambda_c += eta_lambda f_c(x0_hat, q*); grad g(x0_hat) in
+closed form (arm_value.py, a twist gradient), optionally projected onto the palm-point null
+space; then one of two steps (options.guidance_space):
+
+- "vector" (the paper's update read literally): grad g converted to the normalized 9-D pose
+  vector (pose_gradient.twist_to_vector_gradient), clipped, x_{t-1} = x_{t-1}^DDIM -
+  (beta_t / 2) grad g. In that vector a translation is divided by s = 0.1 m, so its gradient
+  is scaled by s twice (chain rule and step): the step is mostly a rotation about the wrist
+  origin, and when the clip is raised the translation part carries the hand off the object.
+- "pose" (default, issue 6): a step in metric units, translation in metres and rotation in
+  radians, clipped separately (pose_gradient.twist_step), as a rotation about the object's
+  cloud centroid (guidance_pivot = "object") so that the hand turns around the object
+  instead of leaving it, applied to x0_hat (apply_at = "x0") and re-noised with the DDIM
+  step's own noise: x_{t-1} = x_{t-1}^DDIM + sqrt(abar_prev) dx0. `guidance_iterations`
+  such steps per denoising step, g re-evaluated (and lambda_c updated) after each.
+
+With gradient_at = "xt" the gradient is taken at x_t instead; `guided_steps` limits
+guidance to the first steps.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from armaware_ros.guidance.context import History, SamplingContext
+from armaware_ros.guidance.options import SamplerOptions
+
+
+def guidance_enabled(options: SamplerOptions) -> bool:
+    return options.use_reach or options.use_collision or options.use_joint
+
+
+def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -> tuple[torch.Tensor, dict]:
+    """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays."""
+    o = ctx.options
+    B = x.shape[0]
+    lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
+    history = History()
+    for i, t in enumerate(ctx.sampler.timesteps):
+        with ctx.timer("network"):
+            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+        x_prev = out.prev_sample.clone()
+        guide = guided and (o.guided_steps is None or i < o.guided_steps)
+        if guide or record:
+            v = out.pred_original_sample if o.gradient_at == "x0" else x
+            value = ctx.evaluate(v, lam, gradient=guide)
+            grad = None
+            if guide:
+                lam = lam + o.eta_lambda * value.f_c
+                if o.guidance_space == "vector":
+                    grad = ctx.vector_gradient(value.gradient_with(lam), v)
+                    x_prev = x_prev - 0.5 * out.beta_t * grad.to(x_prev.dtype)
+                else:
+                    sched = 0.5 * out.beta_t if o.step_schedule == "beta" else 1.0
+                    move, lam = pose_guidance(ctx, v, value, lam, sched)
+                    grad = -move  # recorded as a descent direction
+                    gain = out.alpha_bar_prev**0.5 if o.apply_at == "x0" else 1.0
+                    x_prev = x_prev + gain * move.to(x_prev.dtype)
+            if record:
+                history.add(t, value, lam, grad)
+        x = x_prev
+    return x, history.arrays() if record else {}
+
+
+def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tensor, sched: float
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+    """guidance_space = "pose": `guidance_iterations` descent steps in metric pose units
+    (SamplingContext.pose_step, each scaled by `sched`) from the poses of v (B, 9); `value`
+    was evaluated at v with lambda_c before its update to `lam`. Each further step
+    re-evaluates g at the moved pose and updates lambda_c again (eq. weight update). Returns
+    the change of v and the updated lambda_c."""
+    o = ctx.options
+    moved, grad_twist = v, value.gradient_with(lam)
+    for j in range(o.guidance_iterations):
+        moved = moved + sched * ctx.pose_step(grad_twist, moved).to(v.dtype)
+        if j < o.guidance_iterations - 1:
+            val = ctx.evaluate(moved, lam, gradient=True)
+            lam = lam + o.eta_lambda * val.f_c
+            grad_twist = val.gradient_with(lam)
+    return moved - v, lam
