@@ -40,7 +40,7 @@ setup(
             "armaware-spheres = armaware_ros.kinematics.sphere_fit:main",
             "armaware-synthesize-grasps = armaware_ros.data.synthesis:main",
             "armaware-dataset-report = armaware_ros.data.report:main",
-            "armaware-render-grasp = armaware_ros.sim.render:main",
+            "armaware-render-grasp = armaware_ros.data.render_grasp:main",
             "armaware-train-grasp-model = armaware_ros.model.train:main",
             "armaware-train-evaluator = armaware_ros.model.evaluator_training:main",
             "armaware-render-clouds = armaware_ros.model.training_data:main",

@@ -38,43 +38,15 @@ from armaware_ros.evaluation.plots import plot_loss_curves  # noqa: E402
 SCENES = ("s1", "b", "r")
 
 
-def render_robot(arm, scene, q_arm, q_hand, object_parts, object_pose, path: Path, width=480, height=360) -> Path:
-    """PNG of the robot in q_arm / q_hand among the scene's obstacles and the object."""
-    import mujoco
-    from PIL import Image
-
+def render_case(arm, scene, q_arm, q_hand, object_parts, object_pose, path: Path) -> Path:
+    """PNG of the robot in q_arm / q_hand among the scene's see-through obstacles, with the object."""
+    from armaware_ros.sim.render_robot import render_robot
     from armaware_ros.sim.robot_world import RobotWorld
 
     world = RobotWorld(arm, scene, object_parts=object_parts, object_pose=object_pose)
-    world.model.vis.global_.offwidth = max(world.model.vis.global_.offwidth, width)
-    world.model.vis.global_.offheight = max(world.model.vis.global_.offheight, height)
-    m = world.model
-    m.vis.headlight.ambient[:] = 0.45
-    m.vis.headlight.diffuse[:] = 0.6
-    for g in range(m.ngeom):  # see-through obstacles, orange object, light robot
-        name = m.geom(g).name
-        if name.startswith("obstacle/"):
-            m.geom_rgba[g] = [0.35, 0.65, 0.4, 0.35]
-        elif name.startswith("object_part"):
-            m.geom_rgba[g] = [0.95, 0.5, 0.1, 1.0]
-        else:
-            m.geom_rgba[g] = [0.75, 0.75, 0.8, 1.0]
-    world.set_configuration(q_arm, q_hand)
     if world.object_qpos is not None:
         world.data.qpos[world.object_qpos:world.object_qpos + 3] = object_pose[:3, 3]
-        mujoco.mj_kinematics(world.model, world.data)
-    renderer = mujoco.Renderer(world.model, height=height, width=width)
-    try:
-        cam = mujoco.MjvCamera()
-        cam.lookat[:] = [0.35, 0.0, 0.25]
-        cam.distance, cam.azimuth, cam.elevation = 1.8, 120.0, -30.0
-        opt = mujoco.MjvOption()
-        opt.geomgroup[:] = 1
-        renderer.update_scene(world.data, camera=cam, scene_option=opt)
-        Image.fromarray(renderer.render()).save(path)
-    finally:
-        renderer.close()
-    return path
+    return render_robot(world, q_arm, q_hand, path, lookat=(0.35, 0.0, 0.25), azimuth=120.0, distance=1.8)
 
 
 FINAL_VALUES = {"f_reach": "f_reach", "f_colli": "f_colli", "f_joint": "f_joint", "clearance": "min_clearance"}
@@ -188,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
             i = cases["resolved"]
             summary["rendered_candidate"] = i
             for m, r in runs.items():
-                render_robot(arm, bench.scene, r.arm_joints[i], r.hand_joints[i], convex_parts(entry), placement,
+                render_case(arm, bench.scene, r.arm_joints[i], r.hand_joints[i], convex_parts(entry), placement,
                              images_dir / f"case_study_{args.arm}{suffix}_s1_{m}.png")
     summary["guided_overrides"] = overrides
     out = results_dir / f"case_study_{args.arm}{suffix}.json"
