@@ -16,7 +16,7 @@ MuJoCo offscreen renders of the resolved case denoised with and without guidance
 
 The losses are those of the denoising: the samples are judged as they leave it, without
 the cloud fit that the benchmark applies to every method afterwards (`--fit` judges and
-renders the fitted grasps instead; the curves do not change).
+renders the fitted grasps instead, and the curves' last point is the fitted grasp).
 """
 
 from __future__ import annotations
