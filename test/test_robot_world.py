@@ -36,3 +36,16 @@ def test_collision_with_an_obstacle_on_the_forearm():
     ball[:3, 3] = elbow + np.array([0.0, 0.0, 2.0])
     miss = RobotWorld(arm, Scene([Obstacle("ball", "sphere", ball, radius=0.08)], name="miss"))
     assert not miss.in_collision(q)
+
+
+@pytest.mark.parametrize("arm_name", ["ur5", "panda"])
+def test_nothing_of_the_urdf_beyond_the_flange_only_the_mounted_hand(arm_name):
+    # The Panda URDF carries the Franka gripper on panda_link8; the Allegro hand replaces it.
+    arm = load_arm(arm_name)
+    world = RobotWorld(arm, Scene([], name="empty"))
+    robot = {name for name, is_robot in zip(world._body_names, world._robot_body, strict=True) if is_robot}
+    assert not {"panda_hand", "panda_leftfinger", "panda_rightfinger"} & robot
+    beyond = {name for name in robot if not name.startswith("mounted_")} - set(arm.tree.frame_names)
+    assert beyond <= {"ee_link", "base"}, beyond  # the UR URDF's frame-only links
+    world.set_configuration(arm.home.numpy(), None)
+    assert world.self_contacts() == []

@@ -45,11 +45,26 @@ def _matrix_to_mj_quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def _arm_urdf_without_visuals(urdf_spec: str) -> str:
+def _arm_urdf_without_visuals(urdf_spec: str, flange_link: str) -> str:
     """The arm URDF as MuJoCo can compile it: absolute STL paths, no DAE visuals, no gazebo tags,
-    fixed joints kept as bodies (the flange frame must survive)."""
+    fixed joints kept as bodies (the flange frame must survive), and nothing beyond the flange:
+    the hand mounted there replaces whatever the URDF carries (the Panda's own gripper, whose
+    geoms would otherwise sit inside the Allegro palm and touch obstacles in its place)."""
     path = resolve(urdf_spec)
     root = ET.parse(path).getroot()
+    children: dict[str, list[ET.Element]] = {}
+    for joint in root.findall("joint"):
+        children.setdefault(joint.find("parent").get("link"), []).append(joint)
+    beyond, stack = set(), [flange_link]
+    while stack:
+        for joint in children.get(stack.pop(), []):
+            child = joint.find("child").get("link")
+            root.remove(joint)
+            beyond.add(child)
+            stack.append(child)
+    for link in root.findall("link"):
+        if link.get("name") in beyond:
+            root.remove(link)
     for tag in ("gazebo", "transmission"):
         for el in root.findall(tag):
             root.remove(el)
@@ -72,7 +87,7 @@ class RobotWorld:
         self.scene = scene
         self.options = options or RobotWorldOptions()
         self.hand = hand or HandModel()
-        spec = mujoco.MjSpec.from_string(_arm_urdf_without_visuals(arm.urdf_spec))
+        spec = mujoco.MjSpec.from_string(_arm_urdf_without_visuals(arm.urdf_spec, arm.flange_link))
         spec.option.timestep = self.options.timestep
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         self._attach_hand(spec)
@@ -181,6 +196,18 @@ class RobotWorld:
                     continue
                 out.append(RobotContact(self._body_names[self._geom_body[robot_geom]], name,
                                         float(d.contact.dist[i])))
+        return out
+
+    def self_contacts(self) -> list[tuple[str, str, float]]:
+        """Robot-robot contacts of the current state: (body, body, distance), the bodies sorted.
+        MuJoCo skips parent-child pairs; every other pair of robot bodies is tested."""
+        d = self.data
+        out = []
+        for i in range(d.ncon):
+            b1, b2 = self._geom_body[int(d.contact.geom1[i])], self._geom_body[int(d.contact.geom2[i])]
+            if self._robot_body[b1] and self._robot_body[b2]:
+                n1, n2 = sorted((self._body_names[b1], self._body_names[b2]))
+                out.append((n1, n2, float(d.contact.dist[i])))
         return out
 
     def in_collision(self, q_arm, q_hand=None, tolerance: float = 0.0) -> bool:
