@@ -26,6 +26,8 @@ class RankedGrasps:
     candidates: int = 0          # candidates sampled before ranking
     arm_link_positions: np.ndarray | None = None  # (B, L, 3) link origins of q*, for visualization
     num_feasible_total: int | None = None  # feasible among all candidates (not only the returned ones)
+    self_collision: np.ndarray | None = None  # (B,) bool: the robot collides with itself at q* (then infeasible)
+    num_self_colliding_total: int | None = None  # candidates feasible but for a self-collision
 
     @property
     def num_feasible(self) -> int:
@@ -43,3 +45,5 @@ class RankedGrasps:
                      "joint_distance", "feasible", "ik_branch"):
             if getattr(self, name).shape[0] != n:
                 raise ValueError(f"RankedGrasps.{name} has {getattr(self, name).shape[0]} rows, expected {n}")
+        if self.self_collision is not None and self.self_collision.shape[0] != n:
+            raise ValueError(f"RankedGrasps.self_collision has {self.self_collision.shape[0]} rows, expected {n}")

@@ -5,7 +5,8 @@ the arm-agnostic grasp model (armaware_ros.model), steered by the arm constraint
 (armaware_ros.guidance) of one arm (armaware_ros.kinematics) in one scene (armaware_ros.scene).
 
 Ranking: feasible candidates first (sphere-model collision free, IK reaches within
-tolerance, joints in limits), then by the evaluator's success probability.
+tolerance, joints in limits, and the robot clear of itself at q* on its own meshes:
+armaware_ros.sim.self_collision), then by the evaluator's success probability.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from armaware_ros.live_scene import LiveScene
 from armaware_ros.model.weights import load_grasp_model
 from armaware_ros.scene.scene import Scene
 from armaware_ros.scene.scene_file import load_scene
+from armaware_ros.sim.self_collision import SelfCollisionCheck
 
 
 class GraspPipeline:
@@ -34,6 +36,7 @@ class GraspPipeline:
         self.options = options
         self._file_scene = scene
         self._file_sampler = ArmAwareSampler(model, arm, scene, options)
+        self.self_collision = SelfCollisionCheck(arm)
 
     @classmethod
     def load(cls, arm: str, scene: str, weights: str = "", sampler_config: str = "") -> GraspPipeline:
@@ -97,7 +100,10 @@ class GraspPipeline:
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
                              num_candidates=request.num_candidates, seed=request.seed, method=request.method,
                              options=overrides)
-        order = np.lexsort((-res.scores, ~res.feasible))[: request.num_grasps]
+        # The guidance knows the arm against the scene only: a q* folded into itself is infeasible too.
+        self_colliding = self.self_collision.colliding(res.arm_joints, res.hand_joints)
+        feasible = res.feasible & ~self_colliding
+        order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]
         joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)
         links = self.arm.fk(torch.as_tensor(q_star, dtype=torch.float64)).p.numpy()
@@ -105,7 +111,8 @@ class GraspPipeline:
             wrist_poses=res.wrist_poses[order], hand_joints=res.hand_joints[order], arm_joints=q_star,
             scores=res.scores[order], min_clearance=res.min_clearance[order],
             reach_error_m=res.reach_error_m[order], reach_error_rad=res.reach_error_rad[order],
-            joint_distance=joint_distance, feasible=res.feasible[order], ik_branch=res.ik_branch[order],
+            joint_distance=joint_distance, feasible=feasible[order], ik_branch=res.ik_branch[order],
             hand_joint_names=list(res.hand_joint_names), arm_joint_names=self.arm_joint_names,
-            candidates=len(res), arm_link_positions=links, num_feasible_total=int(res.feasible.sum()),
+            candidates=len(res), arm_link_positions=links, num_feasible_total=int(feasible.sum()),
+            self_collision=self_colliding[order], num_self_colliding_total=int((res.feasible & self_colliding).sum()),
         )

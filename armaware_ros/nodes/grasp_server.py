@@ -249,7 +249,8 @@ class GraspServer(Node):
                 if response.success else
                 f"no feasible grasp among {response.candidates} candidates ({request.method}); "
                 "returned the best infeasible ones: the object may be out of reach or blocked"
-            )
+            ) + (f"; {result.num_self_colliding_total} more would be but for the robot colliding with itself"
+                 if result.num_self_colliding_total else "")
         except REQUEST_ERRORS as exc:
             response.success = False
             response.message = str(exc)
