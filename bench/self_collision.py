@@ -1,0 +1,77 @@
+"""How many grasps the benchmark calls feasible have the robot colliding with itself (docs/results.md).
+
+    python bench/self_collision.py --arm ur5 --scenes s1,s2,s3,b,r --objects 20
+    python bench/self_collision.py --arm panda --scenes s1,s4 --objects 20 --out docs/results/diagnostics/x.json
+
+The benchmark's objects, placements, clouds and seeds (seed 0), sampler defaults, 10 grasps per
+object, guided and RS. Feasible as the benchmark judges it: MuJoCo's robot meshes clear of the
+obstacles and the reach check. Self-collision as grasp_server judges it
+(armaware_ros.sim.self_collision: robot-robot contacts deeper than 2 mm on the robot's own
+meshes, finger on finger not counted). Prints one JSON line per scene: the counts, the IK
+branches of the feasible grasps that self-collide and the body pairs in contact; --out also
+writes them to a JSON file with the command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+
+
+def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -> dict:
+    from armaware_ros.data.dataset import load_manifest
+    from armaware_ros.evaluation import benchmark
+    from armaware_ros.sim.self_collision import SelfCollisionCheck
+
+    st = benchmark._worker_state({"arm": arm, "scene": scene, "model": model, "threads": 1})
+    bench, sampler, judge = st["bench"], st["sampler"], st["collision"]
+    check = SelfCollisionCheck(st["arm"])
+    q_cur = bench.reference_configuration(st["arm"].name)
+    out = {"arm": arm, "scene": bench.name, "objects": objects}
+    for method in ("guided", "rs"):
+        counts, branches, pairs = Counter(), Counter(), Counter()
+        for k, entry in enumerate(load_manifest(Path(dataset)).split("test")[:objects]):
+            _, cloud, seed = benchmark.object_request(bench, entry, k, seed=0)
+            res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=seed, method=method)
+            feasible = judge.collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
+            for q, h, ok, branch in zip(res.arm_joints, res.hand_joints, feasible, res.ik_branch, strict=True):
+                touching = check.pairs(q, h)
+                counts["grasps"] += 1
+                counts["self_colliding"] += int(bool(touching))
+                counts["feasible"] += int(ok)
+                if ok and touching:
+                    counts["feasible_but_self_colliding"] += 1
+                    branches[int(branch)] += 1
+                    pairs.update(" / ".join(p) for p in touching)
+        out[method] = {**counts, "branches": dict(sorted(branches.items())), "pairs": dict(pairs.most_common(6))}
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--arm", default="ur5")
+    p.add_argument("--scenes", default="s1,s2,s3,b,r")
+    p.add_argument("--objects", type=int, default=20)
+    p.add_argument("--dataset", default="data/benchmark_objects")
+    p.add_argument("--model", default="models/grasp_model.pt")
+    p.add_argument("--out", type=Path, default=None)
+    args = p.parse_args()
+
+    import torch
+
+    torch.set_num_threads(1)
+    rows = []
+    for scene in args.scenes.split(","):
+        rows.append(scene_counts(args.arm, scene, args.objects, args.dataset, args.model))
+        print(json.dumps(rows[-1]), flush=True)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"command": "python bench/self_collision.py " + " ".join(sys.argv[1:]),
+                                        "scenes": rows}, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
