@@ -9,5 +9,8 @@ fake_hardware:
     cloud_rate: 1.0
     joint_state_rate: 50.0
     # The UR5 home pose intersects the corridor's wall: start with the hand at the corridor
-    # entrance instead (collision free in MuJoCo, found by IK at 15 cm back from a grasp).
-    start_configuration: [-0.579, -2.338, 2.334, -1.18, -2.282, 2.149]
+    # entrance instead, 15 cm back from a feasible grasp of the demo box (collision free in MuJoCo,
+    # the robot clear of itself). The straight joint lines of an execution reach the grasps of
+    # this IK branch; the earlier start, in another wrist configuration, ran the wrist through the
+    # forearm or the arm into the wall on the way (twelfth session).
+    start_configuration: [-0.194, -1.772, 2.309, -1.385, -4.451, -1.387]

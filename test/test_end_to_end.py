@@ -5,10 +5,12 @@ surviving a fake_hardware restart.
 """
 
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from armaware_interfaces.msg import GraspArray
 from armaware_interfaces.srv import ResetSimulation
 from sensor_msgs.msg import JointState
@@ -20,7 +22,8 @@ from armaware_ros.nodes.client import GraspClient
 from test.ros_processes import node_process
 
 UR5 = load_arm("ur5", with_spheres=False)
-START = [-0.579, -2.338, 2.334, -1.18, -2.282, 2.149]  # config/fake_hardware.yaml
+START = yaml.safe_load(Path("config/fake_hardware.yaml").read_text())["fake_hardware"]["ros__parameters"][
+    "start_configuration"]
 HARDWARE_ARGS = ("--ros-args", "--params-file", "config/fake_hardware.yaml")
 
 
