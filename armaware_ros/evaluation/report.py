@@ -172,7 +172,9 @@ def main(argv: list[str] | None = None) -> int:
     if previous.is_dir():
         lines += ["## Earlier figures, not rerun", "",
                   f"From `{previous.relative_to(REPO_ROOT)}/`: runs made with earlier code, weights or defaults "
-                  "(each JSON names its command and model); kept for the record, not comparable to the tables above.",
+                  "(each JSON names its command and model); kept for the record, not comparable to the tables above. "
+                  "The Panda's were judged with the Franka gripper's own geoms still in the MuJoCo robot world "
+                  "(removed in the twelfth session).",
                   ""]
         lines += folder_sections(previous)
     doc.write_text("\n".join(lines) + "\n")
