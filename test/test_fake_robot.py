@@ -66,3 +66,13 @@ def test_object_specs_and_support():
         support_top(scene, np.array([3.0, 0.0]))
     with pytest.raises(ValueError, match="unknown object 'no_such_object'"):
         object_entry("no_such_object")  # looked up in the real dataset manifest
+
+
+def test_execution_reports_the_robot_running_into_itself():
+    # From this start a straight joint line to a wrist-flipped configuration turns wrist 1 back
+    # through the forearm (the demo's start and best grasp before the twelfth session).
+    fake, _ = build_fake_robot("ur5", "s1_corridor", None)
+    fake.reset(np.array([-0.579, -2.338, 2.334, -1.18, -2.282, 2.149]))
+    out = fake.execute_grasp(np.array([-0.19, -0.97, 1.99, 1.66, -1.84, 1.99]), fake.check.hand.config.open_pose)
+    assert out.arm_collision and not out.success
+    assert any(c.startswith("itself (forearm_link / ") for c in out.collided_with), out.collided_with

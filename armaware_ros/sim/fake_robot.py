@@ -28,7 +28,7 @@ class ExecutionResult:
     success: bool
     message: str
     lift_height: float     # m the object rose
-    arm_collision: bool    # robot touched an obstacle on the way (deeper than the tolerance)
+    arm_collision: bool    # robot touched an obstacle or itself on the way (deeper than the tolerance)
     collided_with: list[str]
 
 
@@ -136,7 +136,8 @@ class FakeRobot:
         return q0 + (q1 - q0) * (t - t0) / (t1 - t0)
 
     def step(self, seconds: float, watch_collisions: bool = False) -> set[str]:
-        """Advance the simulation; returns the obstacles the robot touched when watched."""
+        """Advance the simulation; returns, when watched, the obstacles the robot touched and
+        "itself (a / b)" for the pairs of its own bodies that it pushed into each other."""
         w = self.world
         touched: set[str] = set()
         for _ in range(max(1, int(round(seconds / w.model.opt.timestep)))):
@@ -146,6 +147,8 @@ class FakeRobot:
             mujoco.mj_step(w.model, w.data)
             if watch_collisions:
                 touched |= {c.other for c in w.contacts() if c.distance < -self.collision_tolerance}
+                touched |= {f"itself ({a} / {b})" for a, b, dist in w.self_contacts()
+                            if dist < -self.collision_tolerance}
         return touched
 
     def _move_arm(self, q_goal: np.ndarray, min_time: float = 0.5) -> set[str]:

@@ -21,6 +21,8 @@ from armaware_ros.assets import resolve, resolve_package_uri
 from armaware_ros.scene.scene import Scene
 from armaware_ros.sim.hand_model import HandModel
 
+HAND_PREFIX = "mounted_"  # the hand's bodies, joints and actuators in this world
+
 
 @dataclass
 class RobotWorldOptions:
@@ -119,7 +121,7 @@ class RobotWorld:
         if flange is None:
             raise ValueError(f"flange link '{self.arm.flange_link}' is not a body of {self.arm.urdf_spec}")
         frame = flange.add_frame(pos=mount[:3, 3], quat=_matrix_to_mj_quat(mount[:3, :3]))
-        frame.attach_body(base, "mounted_", "")
+        frame.attach_body(base, HAND_PREFIX, "")
 
     def _add_obstacles(self, spec: mujoco.MjSpec) -> None:
         for ob in self.scene.obstacles:
@@ -198,15 +200,18 @@ class RobotWorld:
                                         float(d.contact.dist[i])))
         return out
 
-    def self_contacts(self) -> list[tuple[str, str, float]]:
+    def self_contacts(self, within_hand: bool = False) -> list[tuple[str, str, float]]:
         """Robot-robot contacts of the current state: (body, body, distance), the bodies sorted.
-        MuJoCo skips parent-child pairs; every other pair of robot bodies is tested."""
+        MuJoCo skips parent-child pairs; every other pair of robot bodies is tested. Contacts
+        among the hand's own bodies (finger on finger) only with within_hand."""
         d = self.data
         out = []
         for i in range(d.ncon):
             b1, b2 = self._geom_body[int(d.contact.geom1[i])], self._geom_body[int(d.contact.geom2[i])]
-            if self._robot_body[b1] and self._robot_body[b2]:
-                n1, n2 = sorted((self._body_names[b1], self._body_names[b2]))
+            if not (self._robot_body[b1] and self._robot_body[b2]):
+                continue
+            n1, n2 = sorted((self._body_names[b1], self._body_names[b2]))
+            if within_hand or not (n1.startswith(HAND_PREFIX) and n2.startswith(HAND_PREFIX)):
                 out.append((n1, n2, float(d.contact.dist[i])))
         return out
 

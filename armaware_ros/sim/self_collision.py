@@ -14,8 +14,6 @@ import numpy as np
 from armaware_ros.scene.scene import Scene
 from armaware_ros.sim.robot_world import RobotWorld
 
-HAND_PREFIX = "mounted_"  # RobotWorld's names of the hand bodies
-
 
 class SelfCollisionCheck:
     """tolerance (m): contacts shallower than this are ignored; MuJoCo collides meshes by their
@@ -29,8 +27,7 @@ class SelfCollisionCheck:
     def pairs(self, arm_joints, hand_joints=None) -> set[tuple[str, str]]:
         """The robot body pairs in contact at one configuration (n,), hand joints (h,) or None (open)."""
         self.world.set_configuration(arm_joints, hand_joints)
-        return {(a, b) for a, b, dist in self.world.self_contacts()
-                if dist < -self.tolerance and not (a.startswith(HAND_PREFIX) and b.startswith(HAND_PREFIX))}
+        return {(a, b) for a, b, dist in self.world.self_contacts() if dist < -self.tolerance}
 
     def colliding(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
         """(B, n) arm configurations with (B, h) hand joints (None: the open hand) -> (B,) bool."""
