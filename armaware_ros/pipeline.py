@@ -73,6 +73,37 @@ class GraspPipeline:
             return self._file_sampler
         return ArmAwareSampler(self.model, self.arm, scene, self.options)
 
+    def _rebranch(self, sampler: ArmAwareSampler, res, rows: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+        """For the candidates `rows` (feasible but for a self-collision at q*): the IK branch of the
+        same wrist pose nearest to q_ref that the solver reaches exactly, inside the limits, clear
+        of the scene by the sphere model and of itself. Replaces q*, its branch, clearance and reach
+        errors in `res` where there is one; returns the indices replaced."""
+        idx = np.flatnonzero(rows)
+        x = torch.as_tensor(res.wrist_poses[idx], dtype=torch.float64)
+        sols = self.arm.ik(x, q_ref=torch.as_tensor(q_ref, dtype=torch.float64))
+        q = sols.q.to(torch.float64)  # (N, K, n)
+        constraints = sampler.constraints(sampler.options.hand_spheres)
+        clearance, _ = constraints.arm_clearance(self.arm.fk(q))
+        if constraints.use_hand_spheres:
+            local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[idx], dtype=torch.float64))
+            clearance = torch.minimum(clearance, constraints.hand_clearance(x, local)[0][:, None])
+        ok = (sols.exact & sols.within_limits & (clearance > 0)).numpy()
+        N, K, n = q.shape
+        hands = np.repeat(res.hand_joints[idx], K, axis=0)
+        ok &= ~self.self_collision.colliding(q.reshape(N * K, n).numpy(), hands).reshape(N, K)
+        dist = np.where(ok, np.sum((q.numpy() - q_ref) ** 2, axis=-1), np.inf)
+        best = dist.argmin(axis=1)
+        found = np.isfinite(dist[np.arange(N), best])
+        for i, k, b in zip(idx[found], np.flatnonzero(found), best[found], strict=True):
+            res.arm_joints[i] = q[k, b].numpy()
+            res.ik_branch[i] = b
+            res.min_clearance[i] = float(clearance[k, b])
+            wrist = self.arm.wrist_pose(q[k, b])
+            res.reach_error_m[i] = float(torch.linalg.norm(wrist[:3, 3] - x[k, :3, 3]))
+            cos = (torch.trace(wrist[:3, :3].T @ x[k, :3, :3]) - 1.0) / 2.0
+            res.reach_error_rad[i] = float(torch.arccos(cos.clamp(-1.0, 1.0)))
+        return idx[found]
+
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
                  lambda_s: float = -1.0, guidance_iterations: int = -1,
                  compile_constraints: bool | None = None, fit_to_cloud: bool | None = None,
@@ -100,8 +131,12 @@ class GraspPipeline:
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
                              num_candidates=request.num_candidates, seed=request.seed, method=request.method,
                              options=overrides)
-        # The guidance knows the arm against the scene only: a q* folded into itself is infeasible too.
+        # The guidance knows the arm against the scene only: a q* folded into itself is infeasible too,
+        # unless another IK branch of the same wrist pose serves.
         self_colliding = self.self_collision.colliding(res.arm_joints, res.hand_joints)
+        if (res.feasible & self_colliding).any():
+            rebranched = self._rebranch(sampler, res, res.feasible & self_colliding, q_ref)
+            self_colliding[rebranched] = False
         feasible = res.feasible & ~self_colliding
         order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]

@@ -135,7 +135,9 @@ def test_server_survives_a_fake_hardware_restart(cell):
     cell.hw.wait()
     cloud = np.random.default_rng(0).normal(scale=0.03, size=(500, 3)) + [0.6, 0.0, 0.26]
     assert cell.client.generate(cloud, num_grasps=1, num_candidates=4, seed=1).candidates == 4
-    moved = np.array(START) + np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.3])
+    # Shoulder lifted and hand turned, clear of the walls (a turn of the base would put the hand
+    # into one: the start is at the corridor's entrance).
+    moved = np.array(START) + np.array([0.0, -0.2, 0.0, 0.0, 0.0, 0.3])
     with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, "-p",
                       f"start_configuration:={moved.tolist()}", log_path=cell.logs / "hw2.log"):
         cell.joints = None
