@@ -5,7 +5,9 @@
 2. takes the object's cloud from the fake depth camera topic and asks grasp_server for
    ranked grasps with joint proximity to the arm's current joints;
 3. executes the best grasp on the fake hardware (approach, close, lift) and prints what happened;
-4. writes an image of the grasp configuration to demo_output/executed_grasp.png;
+   as a task planner would, it tries the next ranked feasible grasp (up to ATTEMPTS) after the
+   fake hardware has put the cell back, when one fails;
+4. writes an image of the executed grasp configuration to demo_output/executed_grasp.png;
 5. stops both nodes.
 """
 
@@ -24,11 +26,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 import yaml  # noqa: E402
+from armaware_interfaces.srv import ResetSimulation  # noqa: E402
 
 from armaware_ros.nodes.client import GraspClient, format_response  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "demo_output"
+ATTEMPTS = 3  # ranked feasible grasps tried before the demo reports a failure
 
 
 def start(module: str, *args: str, log: Path) -> subprocess.Popen:
@@ -81,14 +85,25 @@ def main() -> int:
         print(format_response(response), flush=True)
         if not response.success:
             return 1
-        best = response.grasps[0]
-        outcome = client.execute(best)
-        print(f"[demo] executed the best grasp on fake_hardware: success={outcome.success}, "
-              f"lift {outcome.lift_height * 100:.1f} cm, arm collision {outcome.arm_collision}: {outcome.message}")
-        image = render(hw, best, OUT / "executed_grasp.png")
+        reset = client.node.create_client(ResetSimulation, "/fake_hardware/reset")
+        feasible = [g for g in response.grasps if g.feasible] or list(response.grasps[:1])
+        for attempt, grasp in enumerate(feasible[:ATTEMPTS]):
+            if attempt:  # the cell as it was: arm at its start, object back in place
+                answer = client.call(reset, ResetSimulation.Request(), 60.0)
+                if not answer.success:
+                    print(f"[demo] error: fake_hardware reset failed: {answer.message}", file=sys.stderr)
+                    return 1
+            outcome = client.execute(grasp)
+            print(f"[demo] executed grasp {attempt} on fake_hardware: success={outcome.success}, "
+                  f"lift {outcome.lift_height * 100:.1f} cm, arm collision {outcome.arm_collision}: {outcome.message}",
+                  flush=True)
+            if outcome.success:
+                break
+        image = render(hw, grasp, OUT / "executed_grasp.png")
         print(f"[demo] wrote {image.relative_to(ROOT)}")
         print(f"[demo] summary: {response.feasible}/{response.candidates} candidates feasible, "
-              f"grasp generation {response.elapsed_s:.2f} s, execution success {outcome.success}")
+              f"grasp generation {response.elapsed_s:.2f} s, execution success {outcome.success} "
+              f"(attempt {attempt + 1} of at most {ATTEMPTS})")
         return 0
     finally:
         client.destroy()
