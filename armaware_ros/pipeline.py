@@ -81,13 +81,15 @@ class GraspPipeline:
         idx = np.flatnonzero(rows)
         x = torch.as_tensor(res.wrist_poses[idx], dtype=torch.float64)
         sols = self.arm.ik(x, q_ref=torch.as_tensor(q_ref, dtype=torch.float64))
-        q = sols.q.to(torch.float64)  # (N, K, n)
+        keep = sampler.options.num_ik_solutions  # the branches the sampler chose from
+        q = sols.q[:, :keep].to(torch.float64)  # (N, K, n)
+        exact, within_limits = sols.exact[:, :keep], sols.within_limits[:, :keep]
         constraints = sampler.constraints(sampler.options.hand_spheres)
         clearance, _ = constraints.arm_clearance(self.arm.fk(q))
         if constraints.use_hand_spheres:
             local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[idx], dtype=torch.float64))
             clearance = torch.minimum(clearance, constraints.hand_clearance(x, local)[0][:, None])
-        ok = (sols.exact & sols.within_limits & (clearance > 0)).numpy()
+        ok = (exact & within_limits & (clearance > 0)).numpy()
         N, K, n = q.shape
         hands = np.repeat(res.hand_joints[idx], K, axis=0)
         ok &= ~self.self_collision.colliding(q.reshape(N * K, n).numpy(), hands).reshape(N, K)
