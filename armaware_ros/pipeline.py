@@ -18,6 +18,7 @@ import torch
 
 from armaware_ros.grasp_request import GraspRequest
 from armaware_ros.grasp_result import RankedGrasps
+from armaware_ros.guidance.arm_value import rotation_log
 from armaware_ros.guidance.guided_sampler import ArmAwareSampler
 from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
 from armaware_ros.kinematics.arm import ArmModel, load_arm
@@ -102,8 +103,7 @@ class GraspPipeline:
             res.min_clearance[i] = float(clearance[k, b])
             wrist = self.arm.wrist_pose(q[k, b])
             res.reach_error_m[i] = float(torch.linalg.norm(wrist[:3, 3] - x[k, :3, 3]))
-            cos = (torch.trace(wrist[:3, :3].T @ x[k, :3, :3]) - 1.0) / 2.0
-            res.reach_error_rad[i] = float(torch.arccos(cos.clamp(-1.0, 1.0)))
+            res.reach_error_rad[i] = float(rotation_log(x[k, :3, :3] @ wrist[:3, :3].T).norm())
         return idx[found]
 
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,

@@ -16,8 +16,6 @@ import argparse
 import json
 import time
 
-import numpy as np
-
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -32,10 +30,8 @@ def main() -> None:
 
     import torch
 
-    from armaware_ros.evaluation.bench_scene import load_bench_scene
     from armaware_ros.evaluation.benchmark import parse_method_spec, split_methods
-    from armaware_ros.evaluation.synthetic_model import box_cloud
-    from armaware_ros.guidance import ArmAwareSampler
+    from armaware_ros.evaluation.throughput import request
     from armaware_ros.model.weights import default_weights_path, load_grasp_model
 
     torch.set_num_threads(args.threads)
@@ -46,13 +42,10 @@ def main() -> None:
             p.error(f"variants must be guided[...] specs, got '{spec}'")
         variants[label] = options or None
     model = load_grasp_model(default_weights_path())
-    bench = load_bench_scene(args.scene)
-    cloud = box_cloud((np.mean(bench.x_range), np.mean(bench.y_range), bench.support_height + 0.05), seed=0)
     for arm in args.arms.split(","):
-        sampler = ArmAwareSampler(model, arm, bench.scene, {"num_inference_steps": 10})
-        q_cur = bench.reference_configuration(sampler.arm.name)
+        sampler, cloud, q_cur = request(arm, args.scene, model, steps=10, seed=0)
 
-        def run(options, seed, sampler=sampler, q_cur=q_cur):
+        def run(options, seed, sampler=sampler, cloud=cloud, q_cur=q_cur):
             start = time.perf_counter()
             res = sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=seed, options=options)
             return time.perf_counter() - start, int(res.feasible.sum())

@@ -130,7 +130,6 @@ def case_section(path: Path) -> list[str]:
             k = d.get("cases")
             if k is None:
                 continue
-
             lines.append(f"| {scene} | {k['rs_infeasible']} of {k['candidates']} | {k['resolved_by_guidance']} | "
                          f"{k['broken_by_guidance']} | {_case_cell(k, 'resolved')} | {_case_cell(k, 'unresolved')} |")
     if c.get("guided_overrides"):

@@ -55,16 +55,21 @@ def _model(weights: str | None, synthetic: bool):
     return load_grasp_model(path), str(path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path)
 
 
-def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int,
-            guided_options: dict | None = None) -> dict:
+def request(arm: str, scene: str, model, steps: int, seed: int):
+    """The timed request: a sampler of `steps` DDIM steps for the arm in the benchmark scene, a
+    box cloud at the middle of the scene's placement region, and the scene's reference q_cur."""
     from armaware_ros.evaluation.synthetic_model import box_cloud
     from armaware_ros.guidance import ArmAwareSampler
 
     bench = load_bench_scene(scene)
     sampler = ArmAwareSampler(model, arm, bench.scene, {"num_inference_steps": steps})
     centre = (np.mean(bench.x_range), np.mean(bench.y_range), bench.support_height + 0.05)
-    cloud = box_cloud(centre, seed=seed)
-    q_cur = bench.reference_configuration(sampler.arm.name)
+    return sampler, box_cloud(centre, seed=seed), bench.reference_configuration(sampler.arm.name)
+
+
+def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int,
+            guided_options: dict | None = None) -> dict:
+    sampler, cloud, q_cur = request(arm, scene, model, steps, seed)
     out = {}
     for method in ("guided", "rs"):
         best, res = None, None

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from armaware_ros.sim.grasp_check import GraspCheck
-from armaware_ros.sim.robot_world import RobotWorld
+from armaware_ros.sim.robot_world import HAND_PREFIX, RobotWorld
 
 LIFT_HEIGHT_M = 0.10
 PREGRASP_BACKOFF_M = 0.08  # the hand comes in along its palm normal over the last 8 cm
@@ -87,7 +87,7 @@ class FakeRobot:
         w = self.world
         names = list(self.arm.joint_names) + list(w.hand_joint_names)
         dofs = [w.model.jnt_dofadr[w.model.joint(n).id] for n in self.arm.joint_names]
-        dofs += [w.model.jnt_dofadr[w.model.joint(f"mounted_hand_{n}").id] for n in w.hand_joint_names]
+        dofs += [w.model.jnt_dofadr[w.model.joint(f"{HAND_PREFIX}hand_{n}").id] for n in w.hand_joint_names]
         q = np.concatenate([self.arm_positions(), self.hand_positions()])
         return names, q, w.data.qvel[dofs].copy()
 

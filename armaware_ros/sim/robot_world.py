@@ -158,8 +158,8 @@ class RobotWorld:
         self.arm_qpos = np.array([m.joint(n).qposadr[0] for n in self.arm.joint_names])
         self.arm_ctrl = np.array([m.actuator(f"arm_act_{n}").id for n in self.arm.joint_names])
         self.hand_joint_names = list(self.hand.config.joints)
-        self.hand_qpos = np.array([m.joint(f"mounted_hand_{n}").qposadr[0] for n in self.hand_joint_names])
-        self.hand_ctrl = np.array([m.actuator(f"mounted_hand_act_{n}").id for n in self.hand_joint_names])
+        self.hand_qpos = np.array([m.joint(f"{HAND_PREFIX}hand_{n}").qposadr[0] for n in self.hand_joint_names])
+        self.hand_ctrl = np.array([m.actuator(f"{HAND_PREFIX}hand_act_{n}").id for n in self.hand_joint_names])
         body_names = [m.body(i).name for i in range(m.nbody)]
         self._geom_body = m.geom_bodyid.copy()
         self._robot_body = np.array([i > 0 and n != "object" for i, n in enumerate(body_names)])
@@ -200,10 +200,10 @@ class RobotWorld:
                                         float(d.contact.dist[i])))
         return out
 
-    def self_contacts(self, within_hand: bool = False) -> list[tuple[str, str, float]]:
+    def self_contacts(self) -> list[tuple[str, str, float]]:
         """Robot-robot contacts of the current state: (body, body, distance), the bodies sorted.
-        MuJoCo skips parent-child pairs; every other pair of robot bodies is tested. Contacts
-        among the hand's own bodies (finger on finger) only with within_hand."""
+        MuJoCo skips parent-child pairs; every other pair of robot bodies is tested, except the
+        hand's own bodies among themselves (finger on finger is the hand's business)."""
         d = self.data
         out = []
         for i in range(d.ncon):
@@ -211,7 +211,7 @@ class RobotWorld:
             if not (self._robot_body[b1] and self._robot_body[b2]):
                 continue
             n1, n2 = sorted((self._body_names[b1], self._body_names[b2]))
-            if within_hand or not (n1.startswith(HAND_PREFIX) and n2.startswith(HAND_PREFIX)):
+            if not (n1.startswith(HAND_PREFIX) and n2.startswith(HAND_PREFIX)):
                 out.append((n1, n2, float(d.contact.dist[i])))
         return out
 
@@ -222,7 +222,7 @@ class RobotWorld:
 
     def wrist_pose(self) -> np.ndarray:
         """4x4 pose of the hand's base frame in the current state."""
-        body = self.model.body("mounted_hand_base").id
+        body = self.model.body(f"{HAND_PREFIX}hand_base").id
         T = np.eye(4)
         T[:3, :3] = self.data.xmat[body].reshape(3, 3)
         T[:3, 3] = self.data.xpos[body]
