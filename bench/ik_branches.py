@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 from collections import Counter
-from pathlib import Path
 
 
 def main() -> None:
@@ -38,12 +37,10 @@ def main() -> None:
 
     import torch
 
-    from armaware_ros.data.dataset import load_manifest
-    from armaware_ros.evaluation import benchmark
+    from armaware_ros.evaluation.benchmark import bench_cell, object_requests
 
-    torch.set_num_threads(1)
-    st = benchmark._worker_state({"arm": args.arm, "scene": args.scene, "model": args.model, "threads": 1})
-    bench, sampler = st["bench"], st["sampler"]
+    cell = bench_cell(args.arm, args.scene, args.model)
+    bench, sampler = cell.bench, cell.sampler
     keep = None if args.branches is None else [int(b) for b in args.branches.split(",")]
     if keep is not None:
         index = torch.tensor(keep, dtype=torch.long)
@@ -51,12 +48,10 @@ def main() -> None:
     if args.first_by_q1 is not None:
         n = args.first_by_q1
         _select_ik(sampler.arm, lambda q: torch.argsort(q[..., 0], dim=1, stable=True)[:, :n])
-    q_cur = bench.reference_configuration(st["arm"].name)
     counts = {"all": Counter(), "sphere_feasible": Counter(), "mujoco_feasible": Counter()}
-    for k, entry in enumerate(load_manifest(Path(args.dataset)).split("test")[: args.objects]):
-        _, cloud, sample_seed = benchmark.object_request(bench, entry, k, seed=0)
-        res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=sample_seed, method="guided")
-        mujoco = st["collision"].collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
+    for req in object_requests(bench, args.dataset, args.objects):
+        res = sampler.sample(req.cloud, q_cur=cell.q_cur, num_candidates=10, seed=req.seed, method="guided")
+        mujoco = cell.collision.collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
         for branch, sphere_ok, mujoco_ok in zip(res.ik_branch, res.feasible, mujoco, strict=True):
             branch = int(branch) if keep is None else keep[int(branch)]  # index into the kept set
             counts["all"][branch] += 1

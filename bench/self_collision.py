@@ -22,21 +22,17 @@ from pathlib import Path
 
 
 def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -> dict:
-    from armaware_ros.data.dataset import load_manifest
-    from armaware_ros.evaluation import benchmark
+    from armaware_ros.evaluation.benchmark import bench_cell, object_requests
     from armaware_ros.sim.self_collision import SelfCollisionCheck
 
-    st = benchmark._worker_state({"arm": arm, "scene": scene, "model": model, "threads": 1})
-    bench, sampler, judge = st["bench"], st["sampler"], st["collision"]
-    check = SelfCollisionCheck(st["arm"])
-    q_cur = bench.reference_configuration(st["arm"].name)
-    out = {"arm": arm, "scene": bench.name, "objects": objects}
+    cell = bench_cell(arm, scene, model)
+    check = SelfCollisionCheck(cell.arm)
+    out = {"arm": arm, "scene": cell.bench.name, "objects": objects}
     for method in ("guided", "rs"):
         counts, branches, pairs = Counter(), Counter(), Counter()
-        for k, entry in enumerate(load_manifest(Path(dataset)).split("test")[:objects]):
-            _, cloud, seed = benchmark.object_request(bench, entry, k, seed=0)
-            res = sampler.sample(cloud, q_cur=q_cur, num_candidates=10, seed=seed, method=method)
-            feasible = judge.collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
+        for req in object_requests(cell.bench, dataset, objects):
+            res = cell.sampler.sample(req.cloud, q_cur=cell.q_cur, num_candidates=10, seed=req.seed, method=method)
+            feasible = cell.collision.collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
             for q, h, ok, branch in zip(res.arm_joints, res.hand_joints, feasible, res.ik_branch, strict=True):
                 touching = check.pairs(q, h)
                 counts["grasps"] += 1
@@ -60,9 +56,6 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args()
 
-    import torch
-
-    torch.set_num_threads(1)
     rows = []
     for scene in args.scenes.split(","):
         rows.append(scene_counts(args.arm, scene, args.objects, args.dataset, args.model))

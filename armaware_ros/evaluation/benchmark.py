@@ -26,6 +26,8 @@ import os
 import shlex
 import sys
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -101,12 +103,32 @@ def load_bench_scene_name(scene: str) -> str:
 
 
 # ---- per-object work (runs in workers) ------------------------------------------------------
-_STATE: dict = {}
+@dataclass
+class BenchCell:
+    """One arm in one benchmark scene with the grasp model: the sampler and both judges, built
+    once per process (bench_cell) and shared by the benchmark's objects and the bench/ scripts."""
+
+    arm: object  # ArmModel
+    bench: object  # BenchScene
+    sampler: object  # ArmAwareSampler
+    collision: object  # CollisionJudge (MuJoCo contacts of the robot with the obstacles)
+    grasp: object  # GraspJudge (the execution check)
+    warmed: set = field(default_factory=set)  # method labels already run once in this process
+
+    @property
+    def q_cur(self) -> np.ndarray | None:
+        """The scene's reference configuration for this arm (joint proximity), or None."""
+        return self.bench.reference_configuration(self.arm.name)
 
 
-def _worker_state(task: dict):
-    key = (task["arm"], task["scene"], task["model"])
-    if _STATE.get("key") != key:
+_CELL: dict = {}
+
+
+def bench_cell(arm: str, scene: str, model: str, threads: int = 1) -> BenchCell:
+    """The process's BenchCell for (arm, scene, model path or "synthetic"), built on first use;
+    sets torch's thread count when it builds one."""
+    key = (arm, scene, model)
+    if _CELL.get("key") != key:
         import torch
 
         from armaware_ros.evaluation.bench_scene import load_bench_scene
@@ -114,21 +136,21 @@ def _worker_state(task: dict):
         from armaware_ros.guidance import ArmAwareSampler
         from armaware_ros.kinematics.arm import load_arm
 
-        torch.set_num_threads(int(task.get("threads", 1)))
-        if task["model"] == "synthetic":
+        torch.set_num_threads(int(threads))
+        if model == "synthetic":
             from armaware_ros.evaluation.synthetic_model import synthetic_grasp_model
 
-            model = synthetic_grasp_model()
+            grasp_model = synthetic_grasp_model()
         else:
             from armaware_ros.model.weights import load_grasp_model
 
-            model = load_grasp_model(task["model"])
-        arm = load_arm(task["arm"])
-        bench = load_bench_scene(task["scene"])
-        _STATE.clear()
-        _STATE.update(key=key, arm=arm, bench=bench, sampler=ArmAwareSampler(model, arm, bench.scene),
-                      collision=CollisionJudge(arm, bench.scene), grasp=GraspJudge(), warmed=set())
-    return _STATE
+            grasp_model = load_grasp_model(model)
+        arm_model = load_arm(arm)
+        bench = load_bench_scene(scene)
+        _CELL.clear()
+        _CELL.update(key=key, cell=BenchCell(arm_model, bench, ArmAwareSampler(grasp_model, arm_model, bench.scene),
+                                             CollisionJudge(arm_model, bench.scene), GraspJudge()))
+    return _CELL["cell"]
 
 
 def object_cloud(entry, placement: np.ndarray, rng: np.random.Generator, points: int = 2048) -> np.ndarray:
@@ -148,38 +170,59 @@ def object_request(bench, entry, index: int, seed: int) -> tuple[np.ndarray, np.
     return placement, object_cloud(entry, placement, rng), seed * 100003 + index
 
 
+@dataclass
+class ObjectRequest:
+    """What the benchmark samples for one object: object_request's draw for `index`."""
+
+    index: int
+    entry: object  # ObjectEntry
+    placement: np.ndarray  # (4, 4) object pose in the arm's base frame
+    cloud: np.ndarray  # (N, 3) partial cloud in the arm's base frame
+    seed: int  # sampling seed, the same for every method
+
+
+def object_requests(bench, dataset: str | Path, objects: int, seed: int = 0, split: str = "test"
+                    ) -> Iterator[ObjectRequest]:
+    """The benchmark's first `objects` objects of the dataset's split, with their placements,
+    clouds and sampling seeds, as `armaware-bench --seed seed` draws them."""
+    from armaware_ros.data.dataset import load_manifest
+
+    for k, entry in enumerate(load_manifest(Path(dataset)).split(split)[:objects]):
+        placement, cloud, sample_seed = object_request(bench, entry, k, seed)
+        yield ObjectRequest(k, entry, placement, cloud, sample_seed)
+
+
 def evaluate_object(task: dict) -> dict:
     """All methods on one object. Returns {label: per-grasp arrays, 'meta': ...}."""
     from armaware_ros.data.objects import ObjectEntry
 
-    st = _worker_state(task)
-    bench, sampler = st["bench"], st["sampler"]
+    cell = bench_cell(task["arm"], task["scene"], task["model"], task.get("threads", 1))
+    sampler, q_cur = cell.sampler, cell.q_cur
     entry = ObjectEntry.from_json(task["entry"])
     k, seed = task["index"], task["seed"]
-    placement, cloud, sample_seed = object_request(bench, entry, k, seed)
-    q_cur = bench.reference_configuration(st["arm"].name)
+    placement, cloud, sample_seed = object_request(cell.bench, entry, k, seed)
     out = {"meta": {"object": entry.id, "index": k, "placement": placement.tolist()}}
     for label, method, overrides in task["methods"]:
         def run(method=method, overrides=overrides):
             return sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=sample_seed,
                                   method=method, options=overrides or None)
 
-        if label not in st["warmed"]:
+        if label not in cell.warmed:
             # A method's first sampling in a worker compiles its kernels (seconds to minutes): run it
             # once untimed so that ms/grasp is the steady cost. Sampling is deterministic, so the
             # timed call below returns the same grasps.
             run()
-            st["warmed"].add(label)
+            cell.warmed.add(label)
         start = time.perf_counter()
         res = run()
         sample_s = time.perf_counter() - start
-        cf = st["collision"].collision_free(res.arm_joints, res.hand_joints)
+        cf = cell.collision.collision_free(res.arm_joints, res.hand_joints)
         feasible = cf & res.reach_feasible
         success = np.zeros(len(res), dtype=bool)
         reasons = [""] * len(res)
         if task["gsr"] and feasible.any():
             idx = np.nonzero(feasible)[0]
-            ok, why = st["grasp"].success(entry, placement, res.wrist_poses[idx], res.hand_joints[idx])
+            ok, why = cell.grasp.success(entry, placement, res.wrist_poses[idx], res.hand_joints[idx])
             success[idx] = ok
             for i, w in zip(idx, why, strict=True):
                 reasons[i] = w
