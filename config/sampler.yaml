@@ -25,6 +25,14 @@ apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it 
                                #   xt = add the step to x_{t-1} as the paper's update does
 step_schedule: constant        # pose: constant | beta (each step times beta_t / 2, as the paper's update)
 guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated (and lambda_c updated) after each
+# true: the further guidance iterations of a step evaluate g at the IK branch of the step's q*
+# only (Algorithm 1 picks q* once per step) instead of over the whole IK set: one configuration
+# per pose instead of 8 / 10. UR5, 1000 candidates, paired (bench/throughput_pair.py, thirteenth
+# session): 483-520 -> 672-801 grasps/s at the same feasible counts; 220 benchmark objects: guided
+# FR within 1.3 points of the default in S1-S3, 2-3 points lower in B and R. Panda: 440-485 ->
+# 536-670 grasps/s but FR 5-6 points lower (a Panda branch is a q7 sample). docs/results.md,
+# "Branch per step". Off by default.
+branch_per_step: false
 guided_steps: null             # guide only the first N denoising steps (null: all)
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step

@@ -174,6 +174,28 @@ def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
     assert sum(rows) < 200 * 8
 
 
+def test_evaluation_at_a_given_branch(ur5):
+    """branch_per_step's evaluation: at q*'s own branch it gives the full evaluation's values;
+    at another branch that branch's q, whatever its cost."""
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    gen = torch.Generator().manual_seed(8)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
+        100, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    hand = 0.3 * torch.rand(100, 16, generator=gen, dtype=torch.float64)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    full = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
+    at = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, branch=full.branch)
+    for name in ("q", "branch", "f", "f_reach", "f_colli", "f_joint", "clearance", "grad_twist"):
+        torch.testing.assert_close(getattr(at, name), getattr(full, name), rtol=1e-6, atol=1e-9, msg=name)
+    other = (full.branch + 1) % 8
+    moved = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, branch=other)
+    assert torch.equal(moved.branch, other) and at.ik_solutions.shape == (100, 1, 6)
+    torch.testing.assert_close(moved.q, full.ik_solutions[torch.arange(100), other])
+    assert (moved.f >= full.f - 1e-9).all() and (moved.f > full.f + 1e-6).any()
+
+
 def test_reach_gradient_points_back_into_the_workspace(ur5):
     c = ArmConstraints(ur5, load_scene("b_boundary"), hand_spheres=False)
     x = ur5.wrist_pose(ur5.home.expand(4, 6).clone())
@@ -272,6 +294,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"guidance_space": "vector"}, {"guidance_space": "vector", "gradient_clip": 5.0}, {"pose_step_gain": 1e-2},
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
+    {"branch_per_step": True},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

@@ -244,6 +244,7 @@ class ArmConstraints:
         prune_branches: bool | None = None,
         check: bool = True,
         laps=None,
+        branch: torch.Tensor | None = None,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
@@ -258,6 +259,9 @@ class ArmConstraints:
         check=False skips the validation of the inputs (evaluate_compiled does it before).
         laps: a guidance.context.Laps that times the parts "ik", "fk" (with the reach error),
         "clearance" (hand and arm spheres against the scene SDF, the costs) and "gradient".
+        branch (B,): evaluate only this branch of each pose's IK set (an index into the set that
+        num_ik_solutions leaves), which is then q*: FK, clearance and costs for one configuration
+        per pose instead of K (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
         """
         if check:
             self._check_inputs(x, q_cur, q_ref, hand_joints)
@@ -266,12 +270,14 @@ class ArmConstraints:
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
         if prune_branches is None:
-            prune_branches = B >= PRUNE_MIN_POSES
+            prune_branches = B >= PRUNE_MIN_POSES and branch is None
         lam_c = weights.lambda_c.to(dtype).expand(B)
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
         sols = arm.ik(x, q_ref.to(dtype), check=False)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
+        if branch is not None:
+            q = _gather(q, branch)[:, None]
         K = q.shape[1]
         _lap(laps, "ik")
         fk = arm.fk(q)
@@ -315,12 +321,12 @@ class ArmConstraints:
             d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
         d = torch.minimum(d_arm, d_hand[:, None])
         f, f_c, f_colli = costs(d)
-        branch = f.argmin(dim=1)
+        given, branch = branch, f.argmin(dim=1)
 
         q_star = _gather(q, branch)
         value = ArmValue(
             q=q_star,
-            branch=branch,
+            branch=branch if given is None else given,
             f=_gather(f, branch),
             f_reach=_gather(f_reach, branch),
             f_colli=_gather(f_colli, branch),

@@ -162,10 +162,11 @@ class SamplingContext:
             return predict(v, self.cond.feature)
 
     def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
-                 hand_joints: torch.Tensor | None = None, poses: torch.Tensor | None = None) -> ArmValue:
+                 hand_joints: torch.Tensor | None = None, poses: torch.Tensor | None = None,
+                 branch: torch.Tensor | None = None) -> ArmValue:
         """g, q* (and grad g) at the poses of normalized vectors v (B, 9). poses: self.poses(v)
         where the caller has them already (used without the gradient only: the gradient needs
-        the degenerate flags of this v)."""
+        the degenerate flags of this v). branch (B,): evaluate that IK branch only (q* = it)."""
         X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
@@ -184,6 +185,7 @@ class SamplingContext:
                 hand_joints=None if hand_joints is None else hand_joints.to(torch.float64),
                 num_ik_solutions=self.options.num_ik_solutions,
                 gradient=gradient,
+                branch=branch,
             )
         if gradient and self.degenerate.any():
             keep = (~self.degenerate).to(torch.float64)[:, None]

@@ -70,14 +70,17 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
     """guidance_space = "pose": `guidance_iterations` descent steps in metric pose units
     (SamplingContext.pose_step, each scaled by `sched`) from the poses of v (B, 9); `value`
     was evaluated at v with lambda_c before its update to `lam`. Each further step
-    re-evaluates g at the moved pose and updates lambda_c again (eq. weight update). Returns
-    the change of v and the updated lambda_c."""
+    re-evaluates g at the moved pose and updates lambda_c again (eq. weight update); with
+    branch_per_step at the IK branch of q* that `value` chose (Algorithm 1 picks q* once per
+    denoising step), otherwise over the whole IK set again. Returns the change of v and the
+    updated lambda_c."""
     o = ctx.options
     moved, grad_twist = v, value.gradient_with(lam)
+    branch = value.branch if o.branch_per_step else None
     for j in range(o.guidance_iterations):
         moved = moved + sched * ctx.pose_step(grad_twist, moved).to(v.dtype)
         if j < o.guidance_iterations - 1:
-            val = ctx.evaluate(moved, lam, gradient=True)
+            val = ctx.evaluate(moved, lam, gradient=True, branch=branch)
             lam = lam + o.eta_lambda * val.f_c
             grad_twist = val.gradient_with(lam)
     return moved - v, lam

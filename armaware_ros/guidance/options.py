@@ -41,6 +41,7 @@ class SamplerOptions:
     guidance_pivot: str = "object"
     guided_steps: int | None = None
     guidance_iterations: int = 5
+    branch_per_step: bool = False
     apply_at: str = "x0"
     lambda_c_init: float = 30.0
     eta_lambda: float = 300.0
