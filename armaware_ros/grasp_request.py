@@ -9,6 +9,9 @@ import numpy as np
 from armaware_ros.scene.scene import Obstacle
 
 METHODS = ("guided", "rejection", "projected", "refine")
+# The scene verdict of a grasp's feasibility (armaware_ros.pipeline): the robot's collision meshes
+# in MuJoCo (as the benchmark's CFR), or the guidance's sphere model.
+COLLISION_CHECKS = ("meshes", "spheres")
 
 
 @dataclass

@@ -4,9 +4,12 @@ The one object the ROS nodes talk to; below it everything is batched torch / num
 the arm-agnostic grasp model (armaware_ros.model), steered by the arm constraints
 (armaware_ros.guidance) of one arm (armaware_ros.kinematics) in one scene (armaware_ros.scene).
 
-Ranking: feasible candidates first (sphere-model collision free, IK reaches within
-tolerance, joints in limits, and the robot clear of itself at q* on its own meshes:
-armaware_ros.sim.self_collision), then by the evaluator's success probability.
+Ranking: feasible candidates first, then by the evaluator's success probability. Feasible:
+the IK reaches the wrist pose within tolerance with the joints in their limits, and the robot at
+q* (arm and hand) is clear of the scene and of itself on its own collision meshes
+(armaware_ros.sim.robot_collision, the verdict the benchmark's CFR uses; collision_check =
+"spheres": clear of the scene by the guidance's sphere model instead, which over-covers the links).
+Where q* collides but another IK branch of the same wrist pose is clear, that branch is taken.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import time
 import numpy as np
 import torch
 
-from armaware_ros.grasp_request import GraspRequest
+from armaware_ros.grasp_request import COLLISION_CHECKS, GraspRequest
 from armaware_ros.grasp_result import RankedGrasps
 from armaware_ros.guidance.arm_value import rotation_log
 from armaware_ros.guidance.guided_sampler import ArmAwareSampler
@@ -26,7 +29,7 @@ from armaware_ros.live_scene import LiveScene
 from armaware_ros.model.weights import load_grasp_model
 from armaware_ros.scene.scene import Scene
 from armaware_ros.scene.scene_file import load_scene
-from armaware_ros.sim.self_collision import SelfCollisionCheck
+from armaware_ros.sim.robot_collision import RobotCollisionCheck
 
 
 class GraspPipeline:
@@ -37,7 +40,7 @@ class GraspPipeline:
         self.options = options
         self._file_scene = scene
         self._file_sampler = ArmAwareSampler(model, arm, scene, options)
-        self.self_collision = SelfCollisionCheck(arm)
+        self._checks: dict[str, tuple[tuple, RobotCollisionCheck]] = {}  # "file" and the last composed scene
 
     @classmethod
     def load(cls, arm: str, scene: str, weights: str = "", sampler_config: str = "") -> GraspPipeline:
@@ -74,11 +77,26 @@ class GraspPipeline:
             return self._file_sampler
         return ArmAwareSampler(self.model, self.arm, scene, self.options)
 
-    def _rebranch(self, sampler: ArmAwareSampler, res, rows: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-        """For the candidates `rows` (feasible but for a self-collision at q*): the IK branch of the
-        same wrist pose nearest to q_ref that the solver reaches exactly, inside the limits, clear
-        of the scene by the sphere model and of itself. Replaces q*, its branch, clearance and reach
-        errors in `res` where there is one; returns the indices replaced."""
+    def collision_check(self, scene: Scene) -> RobotCollisionCheck:
+        """The MuJoCo check of `scene`, built on first use (about 20 ms) and kept: the file scene's,
+        and a composed scene's (run-time or request obstacles) while its obstacles stay the same.
+        ValueError for obstacles the MuJoCo world cannot hold (meshes): use collision_check "spheres"."""
+        slot = "file" if scene is self._file_scene else "composed"
+        key = tuple((o.id, o.kind, o.pose.tobytes(), tuple(o.size), o.radius, o.length) for o in scene.obstacles)
+        if slot not in self._checks or self._checks[slot][0] != key:
+            if any(o.kind == "mesh" for o in scene.obstacles):
+                raise ValueError(f"scene '{scene.name}' has mesh obstacles, which the MuJoCo collision check "
+                                 "cannot hold: use collision_check 'spheres'")
+            self._checks[slot] = (key, RobotCollisionCheck(self.arm, scene))
+        return self._checks[slot][1]
+
+    def _rebranch(self, sampler: ArmAwareSampler, check: RobotCollisionCheck, res, rows: np.ndarray,
+                  q_ref: np.ndarray, meshes: bool = True) -> np.ndarray:
+        """For the candidates `rows` (reachable, but the robot collides at q*): the IK branch of the
+        same wrist pose nearest to q_ref that the solver reaches exactly, inside the limits, with the
+        robot clear of the scene (on its meshes, or by the sphere model unless `meshes`) and of
+        itself. Replaces q*, its branch, sphere clearance and reach errors in `res` where there is
+        one; returns the indices replaced."""
         idx = np.flatnonzero(rows)
         x = torch.as_tensor(res.wrist_poses[idx], dtype=torch.float64)
         sols = self.arm.ik(x, q_ref=torch.as_tensor(q_ref, dtype=torch.float64))
@@ -90,10 +108,11 @@ class GraspPipeline:
         if constraints.use_hand_spheres:
             local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[idx], dtype=torch.float64))
             clearance = torch.minimum(clearance, constraints.hand_clearance(x, local)[0][:, None])
-        ok = (exact & within_limits & (clearance > 0)).numpy()
         N, K, n = q.shape
         hands = np.repeat(res.hand_joints[idx], K, axis=0)
-        ok &= ~self.self_collision.colliding(q.reshape(N * K, n).numpy(), hands).reshape(N, K)
+        hits_obstacle, hits_itself = check.verdicts(q.reshape(N * K, n).numpy(), hands)
+        scene_clear = ~hits_obstacle.reshape(N, K) if meshes else (clearance > 0).numpy()
+        ok = (exact & within_limits).numpy() & scene_clear & ~hits_itself.reshape(N, K)
         dist = np.where(ok, np.sum((q.numpy() - q_ref) ** 2, axis=-1), np.inf)
         best = dist.argmin(axis=1)
         found = np.isfinite(dist[np.arange(N), best])
@@ -101,6 +120,7 @@ class GraspPipeline:
             res.arm_joints[i] = q[k, b].numpy()
             res.ik_branch[i] = b
             res.min_clearance[i] = float(clearance[k, b])
+            res.collision_free[i] = bool(clearance[k, b] > 0)
             wrist = self.arm.wrist_pose(q[k, b])
             res.reach_error_m[i] = float(torch.linalg.norm(wrist[:3, 3] - x[k, :3, 3]))
             res.reach_error_rad[i] = float(rotation_log(x[k, :3, :3] @ wrist[:3, :3].T).norm())
@@ -109,10 +129,13 @@ class GraspPipeline:
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
                  lambda_s: float = -1.0, guidance_iterations: int = -1,
                  compile_constraints: bool | None = None, fit_to_cloud: bool | None = None,
-                 fit_keeps_feasibility: bool | None = None) -> RankedGrasps:
+                 fit_keeps_feasibility: bool | None = None, collision_check: str = "meshes") -> RankedGrasps:
         """Ranked grasps for one request. lambda_c, lambda_s < 0 and guidance_iterations < 1
         (and compile_constraints, fit_to_cloud, fit_keeps_feasibility None) keep the sampler
-        options' values."""
+        options' values. collision_check: "meshes" or "spheres", the scene verdict of feasibility
+        (module docstring)."""
+        if collision_check not in COLLISION_CHECKS:
+            raise ValueError(f"collision_check must be one of {COLLISION_CHECKS}, got '{collision_check}'")
         overrides: dict = {"use_joint": bool(request.use_joint_proximity)}
         if steps:
             overrides["num_inference_steps"] = int(steps)
@@ -129,17 +152,23 @@ class GraspPipeline:
         if fit_keeps_feasibility is not None:
             overrides["fit_keeps_feasibility"] = bool(fit_keeps_feasibility)
         q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
-        sampler = self._sampler_for(self.scene.compose(request.extra_obstacles))
+        scene = self.scene.compose(request.extra_obstacles)
+        sampler = self._sampler_for(scene)
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
                              num_candidates=request.num_candidates, seed=request.seed, method=request.method,
                              options=overrides)
-        # The guidance knows the arm against the scene only: a q* folded into itself is infeasible too,
-        # unless another IK branch of the same wrist pose serves.
-        self_colliding = self.self_collision.colliding(res.arm_joints, res.hand_joints)
-        if (res.feasible & self_colliding).any():
-            rebranched = self._rebranch(sampler, res, res.feasible & self_colliding, q_ref)
-            self_colliding[rebranched] = False
-        feasible = res.feasible & ~self_colliding
+        check = self.collision_check(scene)
+        meshes = collision_check == "meshes"
+
+        def verdicts():
+            hits_obstacle, hits_itself = check.verdicts(res.arm_joints, res.hand_joints)
+            return (~hits_obstacle if meshes else res.collision_free.copy()), hits_itself
+
+        scene_clear, self_colliding = verdicts()
+        blocked = res.reach_feasible & ~(scene_clear & ~self_colliding)
+        if blocked.any() and len(self._rebranch(sampler, check, res, blocked, q_ref, meshes)):
+            scene_clear, self_colliding = verdicts()
+        feasible = res.reach_feasible & scene_clear & ~self_colliding
         order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]
         joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)
@@ -151,5 +180,6 @@ class GraspPipeline:
             joint_distance=joint_distance, feasible=feasible[order], ik_branch=res.ik_branch[order],
             hand_joint_names=list(res.hand_joint_names), arm_joint_names=self.arm_joint_names,
             candidates=len(res), arm_link_positions=links, num_feasible_total=int(feasible.sum()),
-            self_collision=self_colliding[order], num_self_colliding_total=int((res.feasible & self_colliding).sum()),
+            self_collision=self_colliding[order],
+            num_self_colliding_total=int((res.reach_feasible & scene_clear & self_colliding).sum()),
         )

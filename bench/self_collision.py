@@ -6,7 +6,7 @@
 The benchmark's objects, placements, clouds and seeds (seed 0), sampler defaults, 10 grasps per
 object, guided and RS. Feasible as the benchmark judges it: MuJoCo's robot meshes clear of the
 obstacles and the reach check. Self-collision as grasp_server judges it
-(armaware_ros.sim.self_collision: robot-robot contacts deeper than 2 mm on the robot's own
+(armaware_ros.sim.robot_collision: robot-robot contacts deeper than 2 mm on the robot's own
 meshes, finger on finger not counted). Prints one JSON line per scene: the counts, the IK
 branches of the feasible grasps that self-collide and the body pairs in contact; --out also
 writes them to a JSON file with the command.
@@ -23,10 +23,10 @@ from pathlib import Path
 
 def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -> dict:
     from armaware_ros.evaluation.benchmark import bench_cell, object_requests
-    from armaware_ros.sim.self_collision import SelfCollisionCheck
+    from armaware_ros.sim.robot_collision import RobotCollisionCheck
 
     cell = bench_cell(arm, scene, model)
-    check = SelfCollisionCheck(cell.arm)
+    check = RobotCollisionCheck(cell.arm)
     out = {"arm": arm, "scene": cell.bench.name, "objects": objects}
     for method in ("guided", "rs"):
         counts, branches, pairs = Counter(), Counter(), Counter()
@@ -34,7 +34,7 @@ def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -
             res = cell.sampler.sample(req.cloud, q_cur=cell.q_cur, num_candidates=10, seed=req.seed, method=method)
             feasible = cell.collision.collision_free(res.arm_joints, res.hand_joints) & res.reach_feasible
             for q, h, ok, branch in zip(res.arm_joints, res.hand_joints, feasible, res.ik_branch, strict=True):
-                touching = check.pairs(q, h)
+                touching = check.self_pairs(q, h)
                 counts["grasps"] += 1
                 counts["self_colliding"] += int(bool(touching))
                 counts["feasible"] += int(ok)

@@ -23,6 +23,8 @@ grasp_server:
                                  #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     fit_to_cloud: true           # fit each grasp to the cloud before it is judged (armaware_ros.model.cloud_fit)
     fit_keeps_feasibility: true  # ... but never where the fit makes a feasible grasp infeasible (the fit is scene-blind)
+    collision_check: meshes      # feasibility's scene verdict: meshes (robot collision meshes in MuJoCo, as the
+                                 #   benchmark's CFR) | spheres (the guidance's sphere model, which over-covers the links)
     regrasp_on_cloud: false
     markers_max: 10
     warm_up: true                # generations (with and without joint proximity) before the service is offered (compiles kernels)

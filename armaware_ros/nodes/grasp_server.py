@@ -27,7 +27,7 @@ from std_msgs.msg import Empty, String
 from visualization_msgs.msg import MarkerArray
 
 from armaware_ros.cloud_checks import CloudError, check_object_cloud
-from armaware_ros.grasp_request import METHODS, GraspRequest
+from armaware_ros.grasp_request import COLLISION_CHECKS, METHODS, GraspRequest
 from armaware_ros.ros.conversions import MessageValueError, joint_positions, transform_to_matrix
 from armaware_ros.ros.grasp_msgs import to_grasp_msgs
 from armaware_ros.ros.marker_msgs import to_marker_array
@@ -82,6 +82,8 @@ PARAMETERS = {
                                  "contact) before it is judged and ranked")),
     "fit_keeps_feasibility": (True, _flag("keep the fit only where it does not make a feasible grasp infeasible "
                                           "(one more constraint evaluation per request)")),
+    "collision_check": ("meshes", _text("scene verdict of feasibility: meshes (the robot's collision meshes in MuJoCo, "
+                                        "as the benchmark's CFR) or spheres (the guidance's sphere model)")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),
     "markers_max": (10, _int("grasps drawn on ~/markers", 0, 1000)),
     "warm_up": (True, _flag("generate with and without joint proximity before serving (compiles kernels)")),
@@ -150,10 +152,14 @@ class GraspServer(Node):
                 "guidance_iterations": int(self._p("guidance_iterations")),
                 "compile_constraints": bool(self._p("compile_constraints")),
                 "fit_to_cloud": bool(self._p("fit_to_cloud")),
-                "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility"))}
+                "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),
+                "collision_check": str(self._p("collision_check"))}
 
     def _validate_parameters(self, params) -> SetParametersResult:
         for p in params:
+            if p.name == "collision_check" and p.value not in COLLISION_CHECKS:
+                return SetParametersResult(successful=False,
+                                           reason=f"collision_check must be one of {COLLISION_CHECKS}, got '{p.value}'")
             if p.name == "method" and p.value not in METHODS:
                 return SetParametersResult(successful=False, reason=f"method must be one of {METHODS}, got '{p.value}'")
             if p.name == "num_grasps" and "num_candidates" not in [q.name for q in params] \

@@ -1,0 +1,69 @@
+"""Is the robot clear at a configuration? Judged on its own collision meshes (MuJoCo): against
+the scene's obstacles and against itself.
+
+The guidance and its feasibility verdict use sphere models, which over-cover the links (by up
+to 2 cm on the arm, 1 cm on the hand): on the benchmark a tenth to a third of the guided grasps
+that the spheres call colliding are clear on the meshes, and the meshes are what the benchmark's
+CFR judges (armaware_ros.evaluation.judges.CollisionJudge, the same world and tolerance). The
+paper's constraints know the arm against the environment only: a grasp can also end at a q*
+whose hand or wrist is folded into the forearm (UR5 branches with wrist 1 turned back), which
+no scene check sees (bench/self_collision.py measures how often). One MuJoCo collision pass per
+configuration gives both verdicts, about 26 us.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armaware_ros.scene.scene import Scene
+from armaware_ros.sim.robot_world import RobotWorld
+
+
+class RobotCollisionCheck:
+    """The robot (arm at q, hand with its joints) in `scene` (None: the robot alone).
+
+    obstacle_tolerance (m): robot-obstacle contacts shallower than this are ignored (0: any
+    penetration, as the benchmark's CFR). self_tolerance (m): the same for robot-robot contacts;
+    MuJoCo collides meshes by their convex hulls, which bulge a few mm beyond the links where
+    they nearly touch. Contacts among the hand's own bodies (finger on finger) are the hand's
+    business and not counted."""
+
+    def __init__(self, arm, scene: Scene | None = None, self_tolerance: float = 0.002,
+                 obstacle_tolerance: float = 0.0):
+        self.world = RobotWorld(arm, scene if scene is not None else Scene([], name="robot only"))
+        self.self_tolerance = self_tolerance
+        self.obstacle_tolerance = obstacle_tolerance
+
+    @property
+    def scene(self) -> Scene:
+        return self.world.scene
+
+    def self_pairs(self, arm_joints, hand_joints=None) -> set[tuple[str, str]]:
+        """The robot body pairs in contact at one configuration (n,), hand joints (h,) or None (open)."""
+        self.world.set_configuration(arm_joints, hand_joints)
+        return self._self_pairs()
+
+    def _self_pairs(self) -> set[tuple[str, str]]:
+        return {(a, b) for a, b, dist in self.world.self_contacts() if dist < -self.self_tolerance}
+
+    def verdicts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(B, n) arm configurations with (B, h) hand joints (None: the open hand) -> whether the
+        robot penetrates an obstacle (B,) and whether it collides with itself (B,)."""
+        arm_joints = np.asarray(arm_joints, dtype=np.float64)
+        dof = len(self.world.arm.joint_names)
+        if arm_joints.ndim != 2 or arm_joints.shape[1] != dof:
+            raise ValueError(f"arm joints must be (B, {dof}), got {arm_joints.shape}")
+        hands = [None] * len(arm_joints) if hand_joints is None else np.asarray(hand_joints, dtype=np.float64)
+        if hand_joints is not None and len(hands) != len(arm_joints):
+            raise ValueError(f"{len(hands)} hand configurations for {len(arm_joints)} arm configurations")
+        obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
+        for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
+            self.world.set_configuration(q, h)
+            obstacle[i] = any(c.distance < -self.obstacle_tolerance for c in self.world.contacts())
+            itself[i] = bool(self._self_pairs())
+        return obstacle, itself
+
+    def self_colliding(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
+        """(B, n), (B, h) or None -> (B,) whether the robot collides with itself."""
+        return self.verdicts(arm_joints, hand_joints)[1]

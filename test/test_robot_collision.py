@@ -1,0 +1,135 @@
+"""The robot on its own meshes, against the scene and against itself: what the service's
+feasibility stands on (the sphere model over-covers the links and never sees the arm fold into itself)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from armaware_ros.evaluation.judges import CollisionJudge
+from armaware_ros.evaluation.synthetic_model import box_cloud
+from armaware_ros.grasp_request import GraspRequest
+from armaware_ros.kinematics.arm import load_arm
+from armaware_ros.pipeline import GraspPipeline
+from armaware_ros.scene.scene import Obstacle
+from armaware_ros.scene.scene_file import load_scene
+from armaware_ros.sim.robot_collision import RobotCollisionCheck
+
+# A UR5 grasp configuration the guided sampler returned in S1 (twelfth session): wrist 1 turned
+# back so far that the wrist and the hand base fold into the forearm.
+FOLDED = [-0.12, -0.93, 1.94, 1.54, -2.03, 1.97]
+START = yaml.safe_load(Path("config/fake_hardware.yaml").read_text())["fake_hardware"]["ros__parameters"][
+    "start_configuration"]
+AWAY = np.array([-0.579, -2.338, 2.334, -1.18, -2.282, 2.149])  # the demo's start before the twelfth session
+
+
+@pytest.fixture(scope="module")
+def ur5_check():
+    return RobotCollisionCheck(load_arm("ur5"))
+
+
+def test_a_folded_wrist_collides_and_usual_configurations_do_not(ur5_check):
+    arm = ur5_check.world.arm
+    assert any("forearm_link" in pair for pair in ur5_check.self_pairs(FOLDED))
+    hits_obstacle, hits_itself = ur5_check.verdicts(np.array([FOLDED, arm.home.numpy().tolist(), START]))
+    assert hits_itself.tolist() == [True, False, False]
+    assert not hits_obstacle.any()  # the robot alone: there is nothing else to hit
+
+
+def test_shallow_contacts_and_finger_contacts_are_not_counted():
+    check = RobotCollisionCheck(load_arm("ur5"), self_tolerance=0.5)
+    assert not check.self_colliding(np.array([FOLDED]))[0]  # the fold is a few cm deep, not 50
+    panda = RobotCollisionCheck(load_arm("panda"))
+    assert not panda.self_colliding(panda.world.arm.home.numpy()[None])[0]
+
+
+def test_bad_shapes_raise(ur5_check):
+    with pytest.raises(ValueError, match=r"arm joints must be \(B, 6\)"):
+        ur5_check.verdicts(np.zeros((2, 7)))
+    with pytest.raises(ValueError, match="3 hand configurations for 2 arm"):
+        ur5_check.verdicts(np.zeros((2, 6)), np.zeros((3, 16)))
+
+
+def test_the_scene_verdict_is_the_benchmark_judges():
+    arm, scene = load_arm("ur5"), load_scene("s1_corridor")
+    rng = np.random.default_rng(4)
+    q = arm.home.numpy() + rng.normal(0.0, 0.8, (60, 6))
+    hands = rng.uniform(0.0, 0.5, (60, 16))
+    hits_obstacle, _ = RobotCollisionCheck(arm, scene).verdicts(q, hands)
+    assert hits_obstacle.any() and not hits_obstacle.all()
+    assert np.array_equal(~hits_obstacle, CollisionJudge(arm, scene).collision_free(q, hands))
+
+
+@pytest.fixture(scope="module")
+def corridor_pipeline():
+    return GraspPipeline.load("ur5", "s1_corridor")
+
+
+def test_a_folded_q_star_gets_another_branch_of_the_same_wrist_pose(corridor_pipeline):
+    pipe = corridor_pipeline
+    sampler = pipe._file_sampler
+    check = pipe.collision_check(pipe._file_scene)
+    # Joint proximity to a configuration in another wrist branch pulls some candidates into folds
+    # that the sphere model calls feasible (seed 1: one of 40).
+    res = sampler.sample(box_cloud((0.6, 0.0, 0.26)), q_cur=AWAY, num_candidates=40, seed=1,
+                         options={"use_joint": True})
+    rows = res.feasible & check.self_colliding(res.arm_joints, res.hand_joints)
+    assert rows.any()
+    before = res.arm_joints.copy()
+    replaced = pipe._rebranch(sampler, check, res, rows, AWAY)
+    assert len(replaced) >= 1 and set(replaced) <= set(np.flatnonzero(rows))
+    hits_obstacle, hits_itself = check.verdicts(res.arm_joints[replaced], res.hand_joints[replaced])
+    assert not (hits_obstacle | hits_itself).any()
+    assert (np.abs(res.arm_joints[replaced] - before[replaced]).max(axis=1) > 0.1).all()
+    assert (res.reach_error_m[replaced] < 1e-6).all()
+    untouched = np.setdiff1d(np.arange(len(res)), replaced)
+    assert np.array_equal(res.arm_joints[untouched], before[untouched])
+
+
+@pytest.mark.parametrize("collision_check", ["meshes", "spheres"])
+def test_no_feasible_grasp_has_the_robot_in_the_scene_or_in_itself(corridor_pipeline, collision_check):
+    pipe = corridor_pipeline
+    check = pipe.collision_check(pipe._file_scene)
+    for seed in (1, 3):
+        result = pipe.generate(GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40,
+                                            num_candidates=40, seed=seed, use_joint_proximity=True, q_reference=AWAY),
+                               collision_check=collision_check)
+        hits_obstacle, hits_itself = check.verdicts(result.arm_joints, result.hand_joints)
+        assert result.self_collision.tolist() == hits_itself.tolist()
+        assert not (result.feasible & result.self_collision).any()
+        assert result.num_feasible == int(result.feasible.sum())  # all 40 candidates are returned
+        if collision_check == "meshes":
+            assert not (result.feasible & hits_obstacle).any()
+        else:
+            assert (result.min_clearance[result.feasible] > 0).all()
+
+
+def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
+    """The same candidates (same seed): every grasp the spheres call feasible stays feasible on the
+    meshes unless the meshes see a collision, and some the spheres reject are clear on the meshes."""
+    pipe = corridor_pipeline
+    request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=2)
+    meshes, spheres = (pipe.generate(request, collision_check=c) for c in ("meshes", "spheres"))
+    by_pose = {m.tobytes(): f for m, f in zip(meshes.wrist_poses, meshes.feasible, strict=True)}
+    gained = [by_pose[s.tobytes()] and not f for s, f in zip(spheres.wrist_poses, spheres.feasible, strict=True)]
+    assert meshes.num_feasible > spheres.num_feasible and any(gained)
+    with pytest.raises(ValueError, match="collision_check must be one of"):
+        pipe.generate(request, collision_check="voxels")
+
+
+def test_request_obstacles_are_in_the_mesh_check(corridor_pipeline):
+    """A request's obstacle around the object: the mesh check holds it, so nothing is feasible."""
+    pipe = corridor_pipeline
+    pose = np.eye(4)
+    pose[:3, 3] = (0.6, 0.0, 0.26)
+    block = Obstacle(id="request_block", kind="box", pose=pose, size=(0.3, 0.3, 0.3))
+    check = pipe.collision_check(pipe.scene.compose([block]))
+    assert any(o.id == "request_block" for o in check.scene.obstacles)
+    assert pipe.collision_check(pipe.scene.compose([block])) is check  # the same obstacles: kept
+    larger = Obstacle(id="request_block", kind="box", pose=pose, size=(0.3, 0.3, 0.4))
+    assert pipe.collision_check(pipe.scene.compose([larger])) is not check
+    result = pipe.generate(GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=5, num_candidates=10,
+                                        extra_obstacles=[block]))
+    assert result.num_feasible == 0
+    assert not pipe.collision_check(pipe._file_scene).scene.obstacles[-1].id.startswith("request")
