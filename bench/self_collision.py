@@ -23,10 +23,9 @@ from pathlib import Path
 
 def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -> dict:
     from armaware_ros.evaluation.benchmark import bench_cell, object_requests
-    from armaware_ros.sim.robot_collision import RobotCollisionCheck
 
     cell = bench_cell(arm, scene, model)
-    check = RobotCollisionCheck(cell.arm)
+    check = cell.collision.check  # the benchmark's MuJoCo world: its self verdict is grasp_server's
     out = {"arm": arm, "scene": cell.bench.name, "objects": objects}
     for method in ("guided", "rs"):
         counts, branches, pairs = Counter(), Counter(), Counter()

@@ -30,6 +30,18 @@ def test_metric_formulas_on_hand_made_verdicts():
     assert m["AJP"] == pytest.approx(0.1)
     assert m["sphere_disagreement_pct"] == pytest.approx(100 * 2 / 6)
     assert compute_metrics(v, joint_proximity=False)["AJP"] is None
+    assert "FR_self_free" not in m  # per-grasp files from before the self verdict was recorded
+
+
+def test_self_collision_metrics_where_recorded():
+    v = GraspVerdicts()
+    # feasible = [T, F, T, T]; the third folds into itself
+    v.add(0, [1, 0, 1, 1], [1, 0, 1, 1], [1, 1, 1, 1], [1, 0, 0, 1], [0.0] * 4, [0, 1, 1, 0])
+    m = compute_metrics(v)
+    assert m["FR"] == pytest.approx(75.0) and m["FR_self_free"] == pytest.approx(50.0)
+    assert m["self_colliding_of_feasible_pct"] == pytest.approx(100 / 3)
+    v.add(1, [1], [1], [1], [0], [0.0])  # an object without the verdict: not reported at all
+    assert "FR_self_free" not in compute_metrics(v)
 
 
 def test_gsr_is_undefined_without_feasible_grasps():
@@ -56,6 +68,9 @@ def test_collision_judge_uses_the_robot_meshes():
     assert CollisionJudge(arm, Scene([far])).collision_free(q, h).all()
     assert not CollisionJudge(arm, Scene([far, at_hand])).collision_free(q, h).any()
     assert not CollisionJudge(arm, Scene([at_forearm])).collision_free(q, h).any()
+    free, itself = CollisionJudge(arm, Scene([far])).verdicts(np.stack([home, [-0.12, -0.93, 1.94, 1.54, -2.03, 1.97]]),
+                                                              h)
+    assert free.all() and itself.tolist() == [False, True]  # the second: wrist folded into the forearm
 
 
 def test_grasp_judge_expresses_the_wrist_pose_in_the_object_frame():

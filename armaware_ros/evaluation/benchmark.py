@@ -216,7 +216,7 @@ def evaluate_object(task: dict) -> dict:
         start = time.perf_counter()
         res = run()
         sample_s = time.perf_counter() - start
-        cf = cell.collision.collision_free(res.arm_joints, res.hand_joints)
+        cf, self_colliding = cell.collision.verdicts(res.arm_joints, res.hand_joints)
         feasible = cf & res.reach_feasible
         success = np.zeros(len(res), dtype=bool)
         reasons = [""] * len(res)
@@ -230,6 +230,7 @@ def evaluate_object(task: dict) -> dict:
             "collision_free": cf.tolist(),
             "collision_free_spheres": res.collision_free.tolist(),
             "reach_feasible": res.reach_feasible.tolist(),
+            "self_colliding": self_colliding.tolist(),
             "success": success.tolist(),
             "reasons": reasons,
             "f_joint": res.f_joint.tolist(),
@@ -289,7 +290,7 @@ def aggregate(results: list[dict], labels: list[str], joint_proximity: bool) -> 
         for r in results:
             m = r[label]
             v.add(r["meta"]["index"], m["collision_free"], m["collision_free_spheres"], m["reach_feasible"],
-                  m["success"], m["f_joint"])
+                  m["success"], m["f_joint"], m.get("self_colliding"))
             times.append(m["sample_s"])
             for k, s in m["timings"].items():
                 parts[k] = parts.get(k, 0.0) + s
@@ -318,8 +319,8 @@ def markdown_table(report: dict) -> str:
              f"`{report['command']}`", "",
              f"{report['objects']} objects x {report['grasps_per_object']} grasps, model: {report['model']}", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
-             "| sphere/MuJoCo disagree | ms/grasp |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| sphere/MuJoCo disagree | FR self-free | ms/grasp |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def fmt(x, digits=2):
         return "-" if x is None else f"{x:.{digits}f}"
@@ -327,7 +328,8 @@ def markdown_table(report: dict) -> str:
     for label, m in report["methods"].items():
         lines.append(f"| {label} | {fmt(m['CFR'])} | {fmt(m['RFR'])} | {fmt(m['FR'])} | {fmt(m['GSR'])} | "
                      f"{fmt(m['SR'])} | {fmt(m['OSR'])} | {fmt(m['AJP'], 4)} | {fmt(m['CFR_spheres'])} | "
-                     f"{fmt(m['sphere_disagreement_pct'])} | {fmt(m['ms_per_grasp'], 1)} |")
+                     f"{fmt(m['sphere_disagreement_pct'])} | {fmt(m.get('FR_self_free'))} | "
+                     f"{fmt(m['ms_per_grasp'], 1)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -6,7 +6,9 @@
   grasp is collision feasible when no robot geom penetrates an obstacle (contact distance
   < -tolerance, tolerance 0 by default). The hand rides on the flange, so it sits at
   FK(q*) o mount, which is x itself for every reach-feasible grasp (error <= 5 mm).
-  MuJoCo collides meshes by their convex hulls.
+  MuJoCo collides meshes by their convex hulls. The same pass tells whether the robot
+  collides with itself (armaware_ros.sim.robot_collision, the check grasp_server uses):
+  reported beside the metrics, not part of CFR, which the issue defines against the obstacles.
 - GraspJudge: the grasp execution check (armaware_ros.sim.grasp_check), the same check
   that labels the training data, with the wrist pose expressed in the object's table frame.
 """
@@ -20,18 +22,25 @@ from armaware_ros.geometry.pose_vector import matrix_to_pose7
 from armaware_ros.scene.scene import Scene
 from armaware_ros.sim.grasp_check import GraspCheck
 from armaware_ros.sim.hand_model import HandModel
-from armaware_ros.sim.robot_world import RobotWorld
+from armaware_ros.sim.robot_collision import RobotCollisionCheck
 
 
 class CollisionJudge:
     def __init__(self, arm, scene: Scene, hand: HandModel | None = None, tolerance: float = 0.0):
-        self.world = RobotWorld(arm, scene, hand=hand)
-        self.tolerance = tolerance
+        self.check = RobotCollisionCheck(arm, scene, obstacle_tolerance=tolerance, hand=hand)
+
+    @property
+    def world(self):
+        return self.check.world
+
+    def verdicts(self, arm_joints: np.ndarray, hand_joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, n), (B, h) -> collision free against the obstacles (B,), colliding with itself (B,)."""
+        hits_obstacle, hits_itself = self.check.verdicts(arm_joints, hand_joints)
+        return ~hits_obstacle, hits_itself
 
     def collision_free(self, arm_joints: np.ndarray, hand_joints: np.ndarray) -> np.ndarray:
         """(B, n), (B, h) -> (B,) bool."""
-        return np.array([not self.world.in_collision(q, h, self.tolerance)
-                         for q, h in zip(arm_joints, hand_joints, strict=True)], dtype=bool)
+        return self.verdicts(arm_joints, hand_joints)[0]
 
 
 class GraspJudge:

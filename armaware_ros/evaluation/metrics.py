@@ -11,7 +11,10 @@ feasible grasps only), f_joint, and the object it belongs to.
     AJP           mean f_joint = 1/2 |q* - q_cur|^2 over successful grasps (rad^2)
 
 Percentages are 0-100 as in the paper. Beside them: the sphere model's collision verdict
-(`CFR_spheres`) and how often it disagrees with MuJoCo (`sphere_disagreement_pct`).
+(`CFR_spheres`) and how often it disagrees with MuJoCo (`sphere_disagreement_pct`), and, where
+the per-grasp files carry it (runs since the thirteenth session), the robot against itself on
+its meshes, which CFR does not judge: `FR_self_free`, the share of all grasps feasible with the
+robot also clear of itself, and `self_colliding_of_feasible_pct`.
 """
 
 from __future__ import annotations
@@ -31,9 +34,12 @@ class GraspVerdicts:
     reach_feasible: list[np.ndarray] = field(default_factory=list)
     success: list[np.ndarray] = field(default_factory=list)  # execution check (False where not run)
     f_joint: list[np.ndarray] = field(default_factory=list)
+    self_colliding: list[np.ndarray | None] = field(default_factory=list)  # MuJoCo, None where not recorded
 
-    def add(self, object_index: int, collision_free, collision_free_spheres, reach_feasible, success, f_joint):
+    def add(self, object_index: int, collision_free, collision_free_spheres, reach_feasible, success, f_joint,
+            self_colliding=None):
         n = len(collision_free)
+        self.self_colliding.append(None if self_colliding is None else np.asarray(self_colliding, dtype=bool))
         self.object_index.append(np.full(n, object_index, dtype=np.int64))
         self.collision_free.append(np.asarray(collision_free, dtype=bool))
         self.collision_free_spheres.append(np.asarray(collision_free_spheres, dtype=bool))
@@ -41,8 +47,12 @@ class GraspVerdicts:
         self.success.append(np.asarray(success, dtype=bool))
         self.f_joint.append(np.asarray(f_joint, dtype=np.float64))
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self.__dict__.items()}
+    def arrays(self) -> dict[str, np.ndarray | None]:
+        """Concatenated verdicts; self_colliding is None unless every object recorded it."""
+        out = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in self.__dict__.items() if k != "self_colliding"}
+        recorded = bool(self.self_colliding) and all(s is not None for s in self.self_colliding)
+        out["self_colliding"] = np.concatenate(self.self_colliding) if recorded else None
+        return out
 
 
 def _pct(x: np.ndarray) -> float | None:
@@ -69,4 +79,8 @@ def compute_metrics(v: GraspVerdicts, joint_proximity: bool = True) -> dict:
         "grasps": int(cf.size),
         "objects": int(objects.size),
     }
+    if a["self_colliding"] is not None:
+        self_free = feasible & ~a["self_colliding"]
+        out["FR_self_free"] = _pct(self_free)
+        out["self_colliding_of_feasible_pct"] = _pct(a["self_colliding"][feasible]) if feasible.any() else None
     return out

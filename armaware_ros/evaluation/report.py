@@ -28,12 +28,14 @@ def bench_section(path: Path) -> list[str]:
     lines = [f"### {r['arm']} in {r['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
              f"{r['objects']} test objects x {r['grasps_per_object']} grasps, model `{r['model']}`, "
              f"execution check {'on' if r.get('gsr', True) else 'off'}.", "", f"`{r['command']}`", "",
-             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | ms/grasp |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | FR self-free "
+             "| ms/grasp |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, m in r["methods"].items():
         lines.append(f"| {label} | {_fmt(m['CFR'])} | {_fmt(m['RFR'])} | {_fmt(m['FR'])} | {_fmt(m['GSR'])} | "
                      f"{_fmt(m['SR'])} | {_fmt(m['OSR'])} | {_fmt(m['AJP'], 4)} | {_fmt(m.get('CFR_spheres'))} | "
-                     f"{_fmt(m.get('sphere_disagreement_pct'))} | {_fmt(m.get('ms_per_grasp'))} |")
+                     f"{_fmt(m.get('sphere_disagreement_pct'))} | {_fmt(m.get('FR_self_free'))} | "
+                     f"{_fmt(m.get('ms_per_grasp'))} |")
     img = DOCS / "images" / f"{path.stem}.png"
     if img.is_file():
         lines += ["", f"![{path.stem}](images/{img.name})"]

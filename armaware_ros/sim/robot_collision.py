@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from armaware_ros.scene.scene import Scene
+from armaware_ros.sim.hand_model import HandModel
 from armaware_ros.sim.robot_world import RobotWorld
 
 
@@ -29,8 +30,8 @@ class RobotCollisionCheck:
     business and not counted."""
 
     def __init__(self, arm, scene: Scene | None = None, self_tolerance: float = 0.002,
-                 obstacle_tolerance: float = 0.0):
-        self.world = RobotWorld(arm, scene if scene is not None else Scene([], name="robot only"))
+                 obstacle_tolerance: float = 0.0, hand: HandModel | None = None):
+        self.world = RobotWorld(arm, scene if scene is not None else Scene([], name="robot only"), hand=hand)
         self.self_tolerance = self_tolerance
         self.obstacle_tolerance = obstacle_tolerance
 
