@@ -159,15 +159,13 @@ class GraspPipeline:
                              options=overrides)
         check = self.collision_check(scene)
         meshes = collision_check == "meshes"
-
-        def verdicts():
-            hits_obstacle, hits_itself = check.verdicts(res.arm_joints, res.hand_joints)
-            return (~hits_obstacle if meshes else res.collision_free.copy()), hits_itself
-
-        scene_clear, self_colliding = verdicts()
+        hits_obstacle, self_colliding = check.verdicts(res.arm_joints, res.hand_joints)
+        scene_clear = ~hits_obstacle if meshes else res.collision_free.copy()
         blocked = res.reach_feasible & ~(scene_clear & ~self_colliding)
-        if blocked.any() and len(self._rebranch(sampler, check, res, blocked, q_ref, meshes)):
-            scene_clear, self_colliding = verdicts()
+        if blocked.any():
+            # a replacing branch is clear of the scene and of itself by construction
+            replaced = self._rebranch(sampler, check, res, blocked, q_ref, meshes)
+            scene_clear[replaced], self_colliding[replaced] = True, False
         feasible = res.reach_feasible & scene_clear & ~self_colliding
         order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]

@@ -60,8 +60,7 @@ class RobotCollisionCheck:
             raise ValueError(f"{len(hands)} hand configurations for {len(arm_joints)} arm configurations")
         obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
         for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
-            self.world.set_configuration(q, h)
-            obstacle[i] = any(c.distance < -self.obstacle_tolerance for c in self.world.contacts())
+            obstacle[i] = self.world.in_collision(q, h, self.obstacle_tolerance)  # places the robot at q, h
             itself[i] = bool(self._self_pairs())
         return obstacle, itself
 
