@@ -4,7 +4,8 @@
 # OBJECTS: held-out objects of data/benchmark_objects (default 220: the dataset's test split plus
 #   meshes the dataset never used). PHASE: baselines (RS on all objects, PD and PSR on the first
 #   80: they do not depend on the guidance options), guided (the guided variants, added to the
-#   same per-object files), sweeps, or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
+#   same per-object files), fit_rule (guided and RS with fit_keeps_feasibility, added to the main
+#   tables' per-object files), sweeps, throughput (run it alone: it times), or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
 #   WORKERS (env): processes per benchmark (default 2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,6 +35,12 @@ if [[ "$PHASE" == guided || "$PHASE" == all ]]; then
   bench --arm ur5 --scene r --objects 80 --out docs/results/bench_ur5_r_ablation.json \
     --methods "guided,rs,guided[use_collision=false],guided[use_joint=false],pd,psr"
 fi
+if [[ "$PHASE" == fit_rule || "$PHASE" == all ]]; then
+  # The cloud fit kept only where it leaves a feasible grasp feasible, for guided and RS alike.
+  for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --no-plot \
+    --methods 'guided,rs,guided[fit_keeps_feasibility=true],rs[fit_keeps_feasibility=true]' \
+    --out "docs/results/bench_$1_$2_fit_rule.json"; done
+fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   # Ablations and the IK-count sweep on the first 40 objects, the other sweeps (paper Appendix
   # A-B, A-C) on the first 20, the lambda_c x eta_lambda heat map and T_N on the first 12.
@@ -48,6 +55,8 @@ if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
     --objects 12 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param num_inference_steps --values 5,10,15,20 --objects 12 --no-rs "${X[@]}"
   $PY.case_study --arm ur5 "${W[@]}"
-  $PY.throughput --arms ur5,panda --scene s1 "${W[@]}"
-  $PY.report
 fi
+if [[ "$PHASE" == throughput || "$PHASE" == all ]]; then
+  $PY.throughput --arms ur5,panda --scene s1 "${W[@]}"
+fi
+$PY.report
