@@ -40,7 +40,7 @@ class GraspPipeline:
         self.options = options
         self._file_scene = scene
         self._file_sampler = ArmAwareSampler(model, arm, scene, options)
-        self._checks: dict[str, tuple[tuple, RobotCollisionCheck]] = {}  # "file" and the last composed scene
+        self._checks: dict[str, tuple[tuple, RobotCollisionCheck]] = {}  # "file", the last composed scene, "robot"
 
     @classmethod
     def load(cls, arm: str, scene: str, weights: str = "", sampler_config: str = "") -> GraspPipeline:
@@ -77,11 +77,17 @@ class GraspPipeline:
             return self._file_sampler
         return ArmAwareSampler(self.model, self.arm, scene, self.options)
 
-    def collision_check(self, scene: Scene) -> RobotCollisionCheck:
+    def collision_check(self, scene: Scene, meshes: bool = True) -> RobotCollisionCheck:
         """The MuJoCo check of `scene`, built on first use (about 20 ms) and kept: the file scene's,
         and a composed scene's (run-time or request obstacles) while its obstacles stay the same.
-        ValueError for obstacles the MuJoCo world cannot hold (meshes): use collision_check "spheres"."""
-        slot = "file" if scene is self._file_scene else "composed"
+        meshes False: the robot alone, for the self verdict of collision_check "spheres", whose scene
+        verdict is the sphere model's. ValueError for obstacles the MuJoCo world cannot hold (meshes):
+        use collision_check "spheres"."""
+        if not meshes:
+            scene = Scene([], name="robot only")
+            slot = "robot"
+        else:
+            slot = "file" if scene is self._file_scene else "composed"
         key = tuple((o.id, o.kind, o.pose.tobytes(), tuple(o.size), o.radius, o.length) for o in scene.obstacles)
         if slot not in self._checks or self._checks[slot][0] != key:
             if any(o.kind == "mesh" for o in scene.obstacles):
@@ -154,11 +160,11 @@ class GraspPipeline:
         q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
         scene = self.scene.compose(request.extra_obstacles)
         sampler = self._sampler_for(scene)
+        meshes = collision_check == "meshes"
+        check = self.collision_check(scene, meshes)
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
                              num_candidates=request.num_candidates, seed=request.seed, method=request.method,
-                             options=overrides)
-        check = self.collision_check(scene)
-        meshes = collision_check == "meshes"
+                             options=overrides, collides=check.collides if meshes else None)
         hits_obstacle, self_colliding = check.verdicts(res.arm_joints, res.hand_joints)
         scene_clear = ~hits_obstacle if meshes else res.collision_free.copy()
         blocked = res.reach_feasible & ~(scene_clear & ~self_colliding)

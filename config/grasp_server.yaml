@@ -22,7 +22,8 @@ grasp_server:
     compile_constraints: false   # true: torch.compile the constraint evaluation (2-3x faster at 40 candidates;
                                  #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     fit_to_cloud: true           # fit each grasp to the cloud before it is judged (armaware_ros.model.cloud_fit)
-    fit_keeps_feasibility: true  # ... but never where the fit makes a feasible grasp infeasible (the fit is scene-blind)
+    fit_keeps_feasibility: true  # ... but never where the fit makes a feasible grasp infeasible (the fit is scene-blind;
+                                 #   judged by collision_check's verdict)
     collision_check: meshes      # feasibility's scene verdict: meshes (robot collision meshes in MuJoCo, as the
                                  #   benchmark's CFR) | spheres (the guidance's sphere model, which over-covers the links)
     regrasp_on_cloud: false

@@ -14,7 +14,9 @@ from sensor_msgs.msg import JointState, PointCloud2, PointField
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.nodes.client import GraspClient
 from armaware_ros.ros.pointcloud2 import create_cloud_xyz
+from armaware_ros.scene.scene_file import load_scene
 from armaware_ros.sim.object_camera import ObjectCamera
+from armaware_ros.sim.robot_collision import RobotCollisionCheck
 from armaware_ros.simulated_cell import build_fake_robot
 from test.ros_processes import node_process
 
@@ -57,13 +59,15 @@ def test_ranked_grasps_for_an_object_in_the_corridor(server, cloud):
     assert 0 < response.feasible <= 40 and response.elapsed_s > 0
     feasible = [g.feasible for g in response.grasps]
     assert feasible == sorted(feasible, reverse=True), "feasible grasps must come first"
+    meshes = RobotCollisionCheck(UR5, load_scene("s1_corridor"))  # the server's verdict (min_clearance: the spheres')
     for g in response.grasps:
         assert list(g.arm.name) == UR5.joint_names and len(g.arm.position) == 6
         assert len(g.hand.name) == 16 and len(g.hand.position) == 16
         q = g.wrist_pose.orientation
         assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1.0) < 1e-5
         if g.feasible:
-            assert g.reach_error_m <= 0.005 and g.reach_error_rad <= 0.02 and g.min_clearance > 0
+            assert g.reach_error_m <= 0.005 and g.reach_error_rad <= 0.02
+            assert not meshes.collides(np.array([g.arm.position]), np.array([g.hand.position]))[0]
             assert np.all(np.array(g.arm.position) >= UR5.lower.numpy() - 1e-6)
             assert np.all(np.array(g.arm.position) <= UR5.upper.numpy() + 1e-6)
     again = client.generate(cloud, num_grasps=5, num_candidates=40, seed=7)

@@ -348,3 +348,22 @@ def test_cloud_fit_options(corridor_sampler):
     # fit_keeps_feasibility: no grasp feasible without the fit loses its feasibility
     assert keep.feasible[raw.feasible].all()
     assert keep.feasible.sum() >= max(raw.feasible.sum(), 1)
+
+
+def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_sampler):
+    from armaware_ros.sim.robot_collision import RobotCollisionCheck
+
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    check = RobotCollisionCheck(corridor_sampler.arm, corridor_sampler.scene)
+
+    def run(options, collides=None):
+        return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method="rs", options=options,
+                                       collides=collides)
+
+    raw, fit = run({"fit_to_cloud": False}), run({})
+    rule = {"fit_keeps_feasibility": True}
+    # a verdict that calls every robot colliding leaves nothing feasible to keep: the plain fit
+    np.testing.assert_array_equal(run(rule, lambda q, h: np.ones(len(q), bool)).wrist_poses, fit.wrist_poses)
+    meshes = run(rule, check.collides)
+    on_meshes = [res.reach_feasible & ~check.collides(res.arm_joints, res.hand_joints) for res in (raw, meshes)]
+    assert on_meshes[1][on_meshes[0]].all() and on_meshes[1].sum() >= max(on_meshes[0].sum(), 1)

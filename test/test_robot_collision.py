@@ -133,3 +133,22 @@ def test_request_obstacles_are_in_the_mesh_check(corridor_pipeline):
                                         extra_obstacles=[block]))
     assert result.num_feasible == 0
     assert not pipe.collision_check(pipe._file_scene).scene.obstacles[-1].id.startswith("request")
+
+
+def test_a_mesh_obstacle_is_served_by_the_sphere_verdict_and_refused_by_the_mesh_one(corridor_pipeline):
+    import trimesh
+
+    from armaware_ros.scene.mesh_sdf import MeshSdf
+
+    pipe = corridor_pipeline
+    box = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
+    pose = np.eye(4)
+    pose[:3, 3] = [0.5, 0.35, 0.3]
+    crate = Obstacle("crate", "mesh", pose, mesh=MeshSdf(box.vertices, box.faces))
+    request = GraspRequest(points_base=box_cloud((0.59, 0.0, 0.25)), num_grasps=4, num_candidates=16,
+                           extra_obstacles=[crate])
+    ranked = pipe.generate(request, collision_check="spheres")
+    assert len(ranked.feasible) == 4
+    assert not (ranked.feasible & ranked.self_collision).any()
+    with pytest.raises(ValueError, match="mesh obstacles.*collision_check 'spheres'"):
+        pipe.generate(request, collision_check="meshes")

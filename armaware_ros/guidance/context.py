@@ -226,8 +226,10 @@ class SamplingContext:
     def _feasible(self, val: ArmValue) -> torch.Tensor:
         return self._reach_ok(val) & (val.clearance > 0)
 
-    def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None) -> SampleResult:
-        """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init)."""
+    def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
+               collides=None) -> SampleResult:
+        """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init).
+        collides: the collision verdict of the fit rule (ArmAwareSampler.sample); None: the spheres'."""
         o = self.options
         x0 = x0.detach()
         joints = self.hand_joints(x0)
@@ -241,13 +243,20 @@ class SamplingContext:
             X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
-                # obstacle. Kept unless it turns a feasible grasp (sphere / IK verdict) infeasible.
-                # Both versions in one evaluation: for tens of candidates its cost is per call.
+                # obstacle. Kept unless it turns a feasible grasp (IK verdict, and the sphere model's
+                # or `collides`) infeasible. Both versions in one evaluation: for tens of candidates
+                # its cost is per call.
                 B = x0.shape[0]
                 both = self.evaluate(torch.cat([x_fit, x0]), lam.repeat(2), gradient=False, all_on=True,
                                      hand_joints=torch.cat([q_fit, joints]), poses=torch.cat([X_fit, X]))
+                if collides is None:
+                    feasible = self._feasible(both)
+                else:
+                    hands = torch.cat([q_fit, joints]).detach().double().cpu().numpy()
+                    clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))
+                    feasible = self._reach_ok(both) & clear
                 val_fit, val_raw = _rows(both, slice(0, B)), _rows(both, slice(B, 2 * B))
-                keep = self._feasible(val_fit) | ~self._feasible(val_raw)
+                keep = feasible[:B] | ~feasible[B:]
                 x0 = torch.where(keep[:, None], x_fit, x0)
                 joints = torch.where(keep[:, None], q_fit, joints)
                 X = torch.where(keep[:, None, None], X_fit, X)

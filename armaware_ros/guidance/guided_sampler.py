@@ -112,7 +112,11 @@ class ArmAwareSampler:
         method: str = "guided",
         options: SamplerOptions | dict | None = None,
         record_history: bool = False,
+        collides=None,
     ) -> SampleResult:
+        """collides: None, or a verdict (arm joints (B, n), hand joints (B, m), numpy) -> (B,) bool,
+        True where the robot collides; fit_keeps_feasibility then judges collisions by it (e.g.
+        the robot's meshes, armaware_ros.sim.robot_collision) instead of by the sphere model."""
         method = canonical_method(method)
         if num_candidates < 1:
             raise ValueError(f"num_candidates must be positive, got {num_candidates}")
@@ -127,7 +131,7 @@ class ArmAwareSampler:
             x0, hist = projected_denoise(ctx, x_T, seed, record=record_history)
         else:
             x0, hist = refine_after_sampling(ctx, x_T, record=record_history)
-        return ctx.finish(method, x0, seed, hist)
+        return ctx.finish(method, x0, seed, hist, collides=collides)
 
 
 def _options(options, base: SamplerOptions | None = None) -> SamplerOptions:

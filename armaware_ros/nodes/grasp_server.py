@@ -81,7 +81,7 @@ PARAMETERS = {
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
                                  "contact) before it is judged and ranked")),
     "fit_keeps_feasibility": (True, _flag("keep the fit only where it does not make a feasible grasp infeasible "
-                                          "(one more constraint evaluation per request)")),
+                                          "by collision_check's verdict (one more constraint evaluation per request)")),
     "collision_check": ("meshes", _text("scene verdict of feasibility: meshes (the robot's collision meshes in MuJoCo, "
                                         "as the benchmark's CFR) or spheres (the guidance's sphere model)")),
     "regrasp_on_cloud": (False, _flag("regrasp (with joint proximity) on every new cloud")),

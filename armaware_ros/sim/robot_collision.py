@@ -64,6 +64,11 @@ class RobotCollisionCheck:
             itself[i] = bool(self._self_pairs())
         return obstacle, itself
 
+    def collides(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
+        """(B, n), (B, h) or None -> (B,) whether the robot penetrates an obstacle or itself."""
+        obstacle, itself = self.verdicts(arm_joints, hand_joints)
+        return obstacle | itself
+
     def self_colliding(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
         """(B, n), (B, h) or None -> (B,) whether the robot collides with itself."""
         return self.verdicts(arm_joints, hand_joints)[1]

@@ -1,0 +1,88 @@
+"""What grasp_server's pipeline returns for the benchmark's objects: feasible candidates, and how
+many of the top-ranked grasps are feasible and succeed in the execution check (docs/results.md).
+
+    python bench/service_feasibility.py --arm ur5 --scenes s1,b,r --objects 20
+    python bench/service_feasibility.py --scenes s1 --collision-check spheres --no-fit-rule --out x.json
+
+The benchmark's objects, placements, clouds and seeds (seed 0), one request per object through
+armaware_ros.pipeline.GraspPipeline with grasp_server's settings (fit_keeps_feasibility on, the mesh
+collision verdict) unless told otherwise; joint proximity to the scene's reference configuration
+where it has one (R). Per scene: feasible candidates of all requests, the top --top grasps of each
+request that are feasible (the pipeline's verdict) and succeed in the execution check
+(armaware_ros.sim.grasp_check), and the objects with at least one such grasp. One JSON line per
+scene; --out also writes them with the command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+
+def scene_figures(args, scene: str) -> dict:
+    import numpy as np
+
+    from armaware_ros.evaluation.bench_scene import load_bench_scene
+    from armaware_ros.evaluation.benchmark import object_requests
+    from armaware_ros.evaluation.judges import GraspJudge
+    from armaware_ros.grasp_request import GraspRequest
+    from armaware_ros.guidance.options import load_sampler_options
+    from armaware_ros.kinematics.arm import load_arm
+    from armaware_ros.model.weights import load_grasp_model
+    from armaware_ros.pipeline import GraspPipeline
+
+    arm, bench = load_arm(args.arm), load_bench_scene(scene)
+    pipe = GraspPipeline(load_grasp_model(args.model), arm, bench.scene, load_sampler_options())
+    judge = GraspJudge()
+    q_ref = bench.reference_configuration(arm.name)
+    feasible = top_feasible = top_success = objects_served = 0
+    for req in object_requests(bench, args.dataset, args.objects):
+        request = GraspRequest(points_base=req.cloud, num_grasps=args.top, num_candidates=args.candidates,
+                               seed=req.seed, use_joint_proximity=q_ref is not None, q_reference=q_ref)
+        ranked = pipe.generate(request, fit_keeps_feasibility=args.fit_rule, collision_check=args.collision_check)
+        feasible += ranked.num_feasible
+        ok = np.asarray(ranked.feasible, dtype=bool)
+        success = np.zeros_like(ok)
+        if ok.any():
+            success[ok] = judge.success(req.entry, req.placement, ranked.wrist_poses[ok], ranked.hand_joints[ok])[0]
+        top_feasible += int(ok.sum())
+        top_success += int(success.sum())
+        objects_served += int(success.any())
+        print(f"[{scene} {req.index + 1}/{args.objects}] feasible {ranked.num_feasible}/{args.candidates}, "
+              f"top {args.top}: {int(ok.sum())} feasible, {int(success.sum())} succeed", file=sys.stderr, flush=True)
+    return {"arm": args.arm, "scene": bench.name, "objects": args.objects, "candidates": args.candidates,
+            "top": args.top, "fit_keeps_feasibility": args.fit_rule, "collision_check": args.collision_check,
+            "feasible_candidates": feasible, "top_feasible": top_feasible, "top_feasible_and_succeed": top_success,
+            "objects_with_a_successful_top_grasp": objects_served}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--arm", default="ur5")
+    p.add_argument("--scenes", default="s1,b,r")
+    p.add_argument("--objects", type=int, default=20)
+    p.add_argument("--candidates", type=int, default=40, help="candidates per request (grasp_server's default)")
+    p.add_argument("--top", type=int, default=5, help="ranked grasps per request that are judged")
+    p.add_argument("--collision-check", default="meshes", choices=("meshes", "spheres"))
+    p.add_argument("--no-fit-rule", dest="fit_rule", action="store_false",
+                   help="fit_keeps_feasibility off (grasp_server turns it on)")
+    p.add_argument("--dataset", default="data/benchmark_objects")
+    p.add_argument("--model", default="models/grasp_model.pt")
+    p.add_argument("--out", type=Path, default=None)
+    args = p.parse_args()
+
+    rows = []
+    for scene in args.scenes.split(","):
+        rows.append(scene_figures(args, scene))
+        print(json.dumps(rows[-1]), flush=True)
+    if args.out:
+        command = "python bench/service_feasibility.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"command": command, "scenes": rows}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
