@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import sys
 
@@ -60,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     out = benchmark.RESULTS_DIR / f"{stem}.json"
     bench_args = ["--arm", args.arm, "--scene", args.scene, "--methods", ",".join(specs), "--objects",
                   str(args.objects), "--grasps-per-object", str(args.grasps_per_object), "--seed", str(args.seed),
-                  "--tag", f"sweep_{name}", "--out", str(out.with_name(stem + "_bench.json")), "--no-plot",
+                  "--tag", f"sweep_{name}", "--out", os.path.relpath(out.with_name(stem + "_bench.json")), "--no-plot",
                   *args.extra]
     benchmark.main(bench_args)
     report = json.loads(out.with_name(stem + "_bench.json").read_text())
