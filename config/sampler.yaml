@@ -64,6 +64,11 @@ fit_to_cloud: true
 # to RS 0.93-0.96, FR ratios unchanged (docs/results.md); off here so that the main tables stay the
 # defaults' tables (B, R and the Panda scenes were not rerun with it). grasp_server turns it on.
 fit_keeps_feasibility: false
+# Guided sampling only: pose-guidance steps after the cloud fit, at the fitted hand joints (the fit
+# is scene-blind and can undo the guidance), and whether the fit then runs once more (docs/results.md,
+# "Guidance after the fit").
+guidance_after_fit: 0
+refit_after_guidance: false
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
 reach_tol_rad: 0.02

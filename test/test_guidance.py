@@ -350,6 +350,24 @@ def test_cloud_fit_options(corridor_sampler):
     assert keep.feasible.sum() >= max(raw.feasible.sum(), 1)
 
 
+def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+
+    def run(method, **options):
+        return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method=method, options=options)
+
+    fit, after = run("guided"), run("guided", guidance_after_fit=5)
+    assert not np.allclose(fit.wrist_poses, after.wrist_poses)
+    np.testing.assert_array_equal(after.hand_joints, fit.hand_joints)  # the fitted joints are held
+    assert after.f.mean() < fit.f.mean()  # five more descent steps on g (all constraints, lambda_c_init)
+    assert "guidance_after_fit" in after.timings
+    refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
+    assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
+    np.testing.assert_array_equal(run("rs", guidance_after_fit=5).wrist_poses, run("rs").wrist_poses)
+    with pytest.raises(ValueError, match="guidance_after_fit"):
+        run("guided", guidance_after_fit=-1)
+
+
 def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_sampler):
     from armaware_ros.sim.robot_collision import RobotCollisionCheck
 

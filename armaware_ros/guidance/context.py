@@ -227,9 +227,12 @@ class SamplingContext:
         return self._reach_ok(val) & (val.clearance > 0)
 
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
-               collides=None) -> SampleResult:
+               collides=None, after_fit=None) -> SampleResult:
         """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init).
-        collides: the collision verdict of the fit rule (ArmAwareSampler.sample); None: the spheres'."""
+        collides: the collision verdict of the fit rule (ArmAwareSampler.sample); None: the spheres'.
+        after_fit: None, or (fitted vectors, fitted hand joints) -> vectors, applied to the fit's
+        result (denoising.guidance_after_fit); refit_after_guidance then fits the moved poses once
+        more, from the regressor's joints as the first fit."""
         o = self.options
         x0 = x0.detach()
         joints = self.hand_joints(x0)
@@ -240,6 +243,14 @@ class SamplingContext:
                 fitted = self.sampler.cloud_fit.fit(X, joints, self.cond.points)
                 x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
                 q_fit = fitted.joints.to(joints.dtype)
+            if after_fit is not None:
+                with self.timer("guidance_after_fit"):
+                    x_fit = after_fit(x_fit, q_fit)
+                if o.refit_after_guidance:
+                    with self.timer("cloud_fit"):
+                        fitted = self.sampler.cloud_fit.fit(self.poses(x_fit), joints, self.cond.points)
+                        x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
+                        q_fit = fitted.joints.to(joints.dtype)
             X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an

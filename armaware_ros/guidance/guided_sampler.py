@@ -32,6 +32,7 @@ The denoising loop itself (Algorithm 1 and its options) is armaware_ros.guidance
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 
@@ -41,7 +42,7 @@ import torch
 from armaware_ros.guidance.arm_value import ArmConstraints
 from armaware_ros.guidance.baselines import projected_denoise, refine_after_sampling
 from armaware_ros.guidance.context import SamplingContext, palm_point_of
-from armaware_ros.guidance.denoising import denoise, guidance_enabled
+from armaware_ros.guidance.denoising import denoise, guidance_after_fit, guidance_enabled
 from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
 from armaware_ros.guidance.result import SampleResult
 from armaware_ros.kinematics.arm import ArmModel, load_arm
@@ -123,15 +124,18 @@ class ArmAwareSampler:
         opts = self.options if options is None else _options(options, self.options)
         ctx = self.context(cloud_base, q_cur, opts)
         x_T = ctx.sampler.initial_noise(num_candidates, seed)
+        after_fit = None
         if method == "guided":
             x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history)
+            if opts.guidance_after_fit and guidance_enabled(opts):
+                after_fit = functools.partial(guidance_after_fit, ctx)
         elif method == "rs":
             x0, hist = denoise(ctx, x_T, guided=False, record=record_history)
         elif method == "pd":
             x0, hist = projected_denoise(ctx, x_T, seed, record=record_history)
         else:
             x0, hist = refine_after_sampling(ctx, x_T, record=record_history)
-        return ctx.finish(method, x0, seed, hist, collides=collides)
+        return ctx.finish(method, x0, seed, hist, collides=collides, after_fit=after_fit)
 
 
 def _options(options, base: SamplerOptions | None = None) -> SamplerOptions:
