@@ -223,7 +223,8 @@ class SamplingContext:
         o = self.options
         return val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
 
-    def _feasible(self, val: ArmValue) -> torch.Tensor:
+    def feasible(self, val: ArmValue) -> torch.Tensor:
+        """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
         return self._reach_ok(val) & (val.clearance > 0)
 
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
@@ -261,7 +262,7 @@ class SamplingContext:
                 both = self.evaluate(torch.cat([x_fit, x0]), lam.repeat(2), gradient=False, all_on=True,
                                      hand_joints=torch.cat([q_fit, joints]), poses=torch.cat([X_fit, X]))
                 if collides is None:
-                    feasible = self._feasible(both)
+                    feasible = self.feasible(both)
                 else:
                     hands = torch.cat([q_fit, joints]).detach().double().cpu().numpy()
                     clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))

@@ -87,13 +87,19 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
 
 
 def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch.Tensor) -> torch.Tensor:
-    """`guidance_after_fit` pose-guidance steps (SamplingContext.pose_step) from the fitted poses
-    v (B, 9) with the fitted hand joints held, lambda_c from lambda_c_init with the dual update:
-    the guidance gets the last word over the scene-blind fit. Returns the moved v."""
+    """Up to `guidance_after_fit` pose-guidance steps (SamplingContext.pose_step) from the fitted
+    poses v (B, 9), with the fitted hand joints held and lambda_c from lambda_c_init with the dual
+    update, for the candidates the sphere / IK model calls infeasible, each until it is feasible:
+    the guidance repairs what the scene-blind fit broke and leaves the other fitted grasps, whose
+    contact with the object the steps would loosen, where they are. Returns the moved v."""
     o = ctx.options
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
     for _ in range(o.guidance_after_fit):
         value = ctx.evaluate(v, lam, gradient=True, hand_joints=hand_joints)
-        lam = lam + o.eta_lambda * value.f_c
-        v = v + ctx.pose_step(value.gradient_with(lam), v).to(v.dtype)
+        active = ~ctx.feasible(value)
+        if not active.any():
+            break
+        lam = torch.where(active, lam + o.eta_lambda * value.f_c, lam)
+        step = ctx.pose_step(value.gradient_with(lam), v).to(v.dtype)
+        v = v + torch.where(active[:, None], step, torch.zeros_like(step))
     return v
