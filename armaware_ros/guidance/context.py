@@ -223,13 +223,17 @@ class SamplingContext:
         o = self.options
         return val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
 
-    def _feasible(self, val: ArmValue) -> torch.Tensor:
+    def feasible(self, val: ArmValue) -> torch.Tensor:
+        """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
         return self._reach_ok(val) & (val.clearance > 0)
 
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
-               collides=None) -> SampleResult:
+               collides=None, after_fit=None) -> SampleResult:
         """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init).
-        collides: the collision verdict of the fit rule (ArmAwareSampler.sample); None: the spheres'."""
+        collides: the collision verdict of the fit rule (ArmAwareSampler.sample); None: the spheres'.
+        after_fit: None, or (fitted vectors, fitted hand joints) -> vectors, applied to the fit's
+        result (denoising.guidance_after_fit); refit_after_guidance then fits the moved poses once
+        more, from the regressor's joints as the first fit."""
         o = self.options
         x0 = x0.detach()
         joints = self.hand_joints(x0)
@@ -240,6 +244,14 @@ class SamplingContext:
                 fitted = self.sampler.cloud_fit.fit(X, joints, self.cond.points)
                 x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
                 q_fit = fitted.joints.to(joints.dtype)
+            if after_fit is not None:
+                with self.timer("guidance_after_fit"):
+                    x_fit = after_fit(x_fit, q_fit)
+                if o.refit_after_guidance:
+                    with self.timer("cloud_fit"):
+                        fitted = self.sampler.cloud_fit.fit(self.poses(x_fit), joints, self.cond.points)
+                        x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
+                        q_fit = fitted.joints.to(joints.dtype)
             X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
@@ -250,7 +262,7 @@ class SamplingContext:
                 both = self.evaluate(torch.cat([x_fit, x0]), lam.repeat(2), gradient=False, all_on=True,
                                      hand_joints=torch.cat([q_fit, joints]), poses=torch.cat([X_fit, X]))
                 if collides is None:
-                    feasible = self._feasible(both)
+                    feasible = self.feasible(both)
                 else:
                     hands = torch.cat([q_fit, joints]).detach().double().cpu().numpy()
                     clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))
