@@ -361,6 +361,10 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     np.testing.assert_array_equal(after.hand_joints, fit.hand_joints)  # the fitted joints are held
     assert after.f.mean() < fit.f.mean()  # five more descent steps on g (all constraints, lambda_c_init)
     assert "guidance_after_fit" in after.timings
+    # only the candidates the fit left infeasible (sphere / IK verdict) are moved
+    moved = ~np.isclose(after.wrist_poses, fit.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))
+    assert moved.any() and not (moved & fit.feasible).any()
+    assert after.feasible.sum() > fit.feasible.sum()
     refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
     assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
     np.testing.assert_array_equal(run("rs", guidance_after_fit=5).wrist_poses, run("rs").wrist_poses)
