@@ -64,11 +64,13 @@ fit_to_cloud: true
 # to RS 0.93-0.96, FR ratios unchanged (docs/results.md); off here so that the main tables stay the
 # defaults' tables (B, R and the Panda scenes were not rerun with it). grasp_server turns it on.
 fit_keeps_feasibility: false
-# Guided sampling only: pose-guidance steps after the cloud fit, at the fitted hand joints (the fit
-# is scene-blind and can undo the guidance), and whether the fit then runs once more (docs/results.md,
-# "Guidance after the fit").
-guidance_after_fit: 0
-refit_after_guidance: false
+# Guided sampling only: up to this many pose-guidance steps after the cloud fit, at the fitted hand
+# joints, for the candidates the fit left infeasible (sphere / IK verdict), each until it is feasible:
+# the fit is scene-blind and undid part of the guidance. 5 from the 220-object runs of 0 / 5 / 10 / 20
+# (docs/results.md, "Guidance after the fit"): UR5 FR S1-S3 38.6 / 36.7 / 39.2 -> 46.9 / 46.9 / 54.0 %
+# with every GSR ratio to RS >= 0.9 (10 and 20 raise FR further and take S3's below). 0: off.
+guidance_after_fit: 5
+refit_after_guidance: false     # fit the moved grasps once more (a pilot: less FR, GSR no better)
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
 reach_tol_rad: 0.02

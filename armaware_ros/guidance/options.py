@@ -57,7 +57,7 @@ class SamplerOptions:
     compile_constraints: bool = False
     fit_to_cloud: bool = True
     fit_keeps_feasibility: bool = False
-    guidance_after_fit: int = 0
+    guidance_after_fit: int = 5
     refit_after_guidance: bool = False
     reach_tol_m: float = 0.005
     reach_tol_rad: float = 0.02
