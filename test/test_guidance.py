@@ -356,7 +356,8 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     def run(method, **options):
         return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method=method, options=options)
 
-    fit, after = run("guided"), run("guided", guidance_after_fit=5)
+    fit, after = run("guided", guidance_after_fit=0), run("guided", guidance_after_fit=5)
+    np.testing.assert_array_equal(run("guided").wrist_poses, after.wrist_poses)  # 5: the default
     assert not np.allclose(fit.wrist_poses, after.wrist_poses)
     np.testing.assert_array_equal(after.hand_joints, fit.hand_joints)  # the fitted joints are held
     assert after.f.mean() < fit.f.mean()  # five more descent steps on g (all constraints, lambda_c_init)
