@@ -107,8 +107,11 @@ def test_no_feasible_grasp_has_the_robot_in_the_scene_or_in_itself(corridor_pipe
 
 def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
     """The same candidates (same seed): every grasp the spheres call feasible stays feasible on the
-    meshes unless the meshes see a collision, and some the spheres reject are clear on the meshes."""
-    pipe = corridor_pipeline
+    meshes unless the meshes see a collision, and some the spheres reject are clear on the meshes.
+    Without the guidance after the fit, which moves the sphere-infeasible candidates until the
+    spheres clear them and so leaves the spheres less to reject."""
+    pipe = GraspPipeline(corridor_pipeline.model, corridor_pipeline.arm, corridor_pipeline._file_scene,
+                         corridor_pipeline.options.replace(guidance_after_fit=0))
     request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=2)
     meshes, spheres = (pipe.generate(request, collision_check=c) for c in ("meshes", "spheres"))
     by_pose = {m.tobytes(): f for m, f in zip(meshes.wrist_poses, meshes.feasible, strict=True)}
