@@ -35,7 +35,8 @@ def scene_figures(args, scene: str) -> dict:
     from armaware_ros.pipeline import GraspPipeline
 
     arm, bench = load_arm(args.arm), load_bench_scene(scene)
-    pipe = GraspPipeline(load_grasp_model(args.model), arm, bench.scene, load_sampler_options())
+    options = load_sampler_options().replace(**dict(args.option))
+    pipe = GraspPipeline(load_grasp_model(args.model), arm, bench.scene, options)
     judge = GraspJudge()
     q_ref = bench.reference_configuration(arm.name)
     feasible = top_feasible = top_success = objects_served = 0
@@ -55,8 +56,18 @@ def scene_figures(args, scene: str) -> dict:
               f"top {args.top}: {int(ok.sum())} feasible, {int(success.sum())} succeed", file=sys.stderr, flush=True)
     return {"arm": args.arm, "scene": bench.name, "objects": args.objects, "candidates": args.candidates,
             "top": args.top, "fit_keeps_feasibility": args.fit_rule, "collision_check": args.collision_check,
+            "sampler_options": dict(args.option),
             "feasible_candidates": feasible, "top_feasible": top_feasible, "top_feasible_and_succeed": top_success,
             "objects_with_a_successful_top_grasp": objects_served}
+
+
+def _option(text: str) -> tuple[str, object]:
+    import yaml
+
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got '{text}'")
+    return key.strip(), yaml.safe_load(value)
 
 
 def main() -> None:
@@ -69,6 +80,8 @@ def main() -> None:
     p.add_argument("--collision-check", default="meshes", choices=("meshes", "spheres"))
     p.add_argument("--no-fit-rule", dest="fit_rule", action="store_false",
                    help="fit_keeps_feasibility off (grasp_server turns it on)")
+    p.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                   help="a sampler option over config/sampler.yaml (repeatable), e.g. guidance_after_fit=0")
     p.add_argument("--dataset", default="data/benchmark_objects")
     p.add_argument("--model", default="models/grasp_model.pt")
     p.add_argument("--out", type=Path, default=None)
