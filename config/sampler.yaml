@@ -60,9 +60,9 @@ fit_to_cloud: true
 # The fit sees the cloud, not the scene: its backoff or a closing finger can touch an obstacle
 # (220 objects: guided FR 2-5 points lower, GSR 14-15 higher, docs/results.md). true: keep the fit
 # only where it does not turn a sphere / IK-feasible grasp infeasible (one more constraint
-# evaluation). 220 objects of S1-S3, every method with it: guided FR +2.4 to +6.4 points, GSR ratio
-# to RS 0.93-0.96, FR ratios unchanged (docs/results.md); off here so that the main tables stay the
-# defaults' tables (B, R and the Panda scenes were not rerun with it). grasp_server turns it on.
+# evaluation). 220 objects, every method with it, with the guidance after the fit below: guided FR
+# +0.3 to +0.9 points (R +5.5), RS +0.2 to +3.0, so every FR ratio is lower (docs/results.md);
+# off here. grasp_server turns it on, judged by its own collision verdict (docs/service.md).
 fit_keeps_feasibility: false
 # Guided sampling only: up to this many pose-guidance steps after the cloud fit, at the fitted hand
 # joints, for the candidates the fit left infeasible (sphere / IK verdict), each until it is feasible:
