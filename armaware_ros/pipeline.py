@@ -133,10 +133,10 @@ class GraspPipeline:
         return idx[found]
 
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
-                 lambda_s: float = -1.0, guidance_iterations: int = -1,
+                 lambda_s: float = -1.0, guidance_iterations: int = -1, guidance_after_fit: int = -1,
                  compile_constraints: bool | None = None, fit_to_cloud: bool | None = None,
                  fit_keeps_feasibility: bool | None = None, collision_check: str = "meshes") -> RankedGrasps:
-        """Ranked grasps for one request. lambda_c, lambda_s < 0 and guidance_iterations < 1
+        """Ranked grasps for one request. lambda_c, lambda_s, guidance_after_fit < 0 and guidance_iterations < 1
         (and compile_constraints, fit_to_cloud, fit_keeps_feasibility None) keep the sampler
         options' values. collision_check: "meshes" or "spheres", the scene verdict of feasibility
         (module docstring)."""
@@ -151,6 +151,8 @@ class GraspPipeline:
             overrides["lambda_s"] = float(lambda_s)
         if guidance_iterations >= 1:
             overrides["guidance_iterations"] = int(guidance_iterations)
+        if guidance_after_fit >= 0:
+            overrides["guidance_after_fit"] = int(guidance_after_fit)
         if compile_constraints is not None:
             overrides["compile_constraints"] = bool(compile_constraints)
         if fit_to_cloud is not None:

@@ -110,10 +110,10 @@ def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
     meshes unless the meshes see a collision, and some the spheres reject are clear on the meshes.
     Without the guidance after the fit, which moves the sphere-infeasible candidates until the
     spheres clear them and so leaves the spheres less to reject."""
-    pipe = GraspPipeline(corridor_pipeline.model, corridor_pipeline.arm, corridor_pipeline._file_scene,
-                         corridor_pipeline.options.replace(guidance_after_fit=0))
+    pipe = corridor_pipeline
     request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=2)
-    meshes, spheres = (pipe.generate(request, collision_check=c) for c in ("meshes", "spheres"))
+    meshes, spheres = (pipe.generate(request, collision_check=c, guidance_after_fit=0) for c in ("meshes", "spheres"))
+    assert not np.array_equal(pipe.generate(request).wrist_poses, meshes.wrist_poses)  # the default takes 5 steps
     by_pose = {m.tobytes(): f for m, f in zip(meshes.wrist_poses, meshes.feasible, strict=True)}
     gained = [by_pose[s.tobytes()] and not f for s, f in zip(spheres.wrist_poses, spheres.feasible, strict=True)]
     assert meshes.num_feasible > spheres.num_feasible and any(gained)
