@@ -240,18 +240,19 @@ class SamplingContext:
         lam = torch.full((x0.shape[0],), self.evaluation_lambda_c(), dtype=torch.float64)
         X = self.poses(x0)
         if o.fit_to_cloud and self.sampler.cloud_fit is not None:
-            with self.timer("cloud_fit"):
-                fitted = self.sampler.cloud_fit.fit(X, joints, self.cond.points)
-                x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
-                q_fit = fitted.joints.to(joints.dtype)
+            def fit(poses: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+                """The cloud fit of wrist poses from the regressor's joints -> (vectors, hand joints)."""
+                with self.timer("cloud_fit"):
+                    fitted = self.sampler.cloud_fit.fit(poses, joints, self.cond.points)
+                    return (self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype),
+                            fitted.joints.to(joints.dtype))
+
+            x_fit, q_fit = fit(X)
             if after_fit is not None:
                 with self.timer("guidance_after_fit"):
                     x_fit = after_fit(x_fit, q_fit)
                 if o.refit_after_guidance:
-                    with self.timer("cloud_fit"):
-                        fitted = self.sampler.cloud_fit.fit(self.poses(x_fit), joints, self.cond.points)
-                        x_fit = self.cond.normalizer.to_vector(fitted.wrist_poses).to(x0.dtype)
-                        q_fit = fitted.joints.to(joints.dtype)
+                    x_fit, q_fit = fit(self.poses(x_fit))
             X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
