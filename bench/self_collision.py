@@ -14,14 +14,13 @@ writes them to a JSON file with the command.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from collections import Counter
-from pathlib import Path
+
+import per_scene  # bench/per_scene.py, beside this script
 
 
-def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -> dict:
+def scene_counts(args, scene: str) -> dict:
+    arm, objects, dataset, model = args.arm, args.objects, args.dataset, args.model
     from armaware_ros.evaluation.benchmark import bench_cell, object_requests
 
     cell = bench_cell(arm, scene, model)
@@ -46,23 +45,7 @@ def scene_counts(arm: str, scene: str, objects: int, dataset: str, model: str) -
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--arm", default="ur5")
-    p.add_argument("--scenes", default="s1,s2,s3,b,r")
-    p.add_argument("--objects", type=int, default=20)
-    p.add_argument("--dataset", default="data/benchmark_objects")
-    p.add_argument("--model", default="models/grasp_model.pt")
-    p.add_argument("--out", type=Path, default=None)
-    args = p.parse_args()
-
-    rows = []
-    for scene in args.scenes.split(","):
-        rows.append(scene_counts(args.arm, scene, args.objects, args.dataset, args.model))
-        print(json.dumps(rows[-1]), flush=True)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"command": "python bench/self_collision.py " + " ".join(sys.argv[1:]),
-                                        "scenes": rows}, indent=1) + "\n")
+    per_scene.run(per_scene.parser(__doc__, "s1,s2,s3,b,r").parse_args(), "self_collision.py", scene_counts)
 
 
 if __name__ == "__main__":

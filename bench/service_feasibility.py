@@ -16,10 +16,9 @@ scene; --out also writes them with the command.
 from __future__ import annotations
 
 import argparse
-import json
-import shlex
 import sys
-from pathlib import Path
+
+import per_scene  # bench/per_scene.py, beside this script
 
 
 def scene_figures(args, scene: str) -> dict:
@@ -71,10 +70,7 @@ def _option(text: str) -> tuple[str, object]:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--arm", default="ur5")
-    p.add_argument("--scenes", default="s1,b,r")
-    p.add_argument("--objects", type=int, default=20)
+    p = per_scene.parser(__doc__, "s1,b,r")
     p.add_argument("--candidates", type=int, default=40, help="candidates per request (grasp_server's default)")
     p.add_argument("--top", type=int, default=5, help="ranked grasps per request that are judged")
     p.add_argument("--collision-check", default="meshes", choices=("meshes", "spheres"))
@@ -82,19 +78,7 @@ def main() -> None:
                    help="fit_keeps_feasibility off (grasp_server turns it on)")
     p.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                    help="a sampler option over config/sampler.yaml (repeatable), e.g. guidance_after_fit=0")
-    p.add_argument("--dataset", default="data/benchmark_objects")
-    p.add_argument("--model", default="models/grasp_model.pt")
-    p.add_argument("--out", type=Path, default=None)
-    args = p.parse_args()
-
-    rows = []
-    for scene in args.scenes.split(","):
-        rows.append(scene_figures(args, scene))
-        print(json.dumps(rows[-1]), flush=True)
-    if args.out:
-        command = "python bench/service_feasibility.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"command": command, "scenes": rows}, indent=2) + "\n")
+    per_scene.run(p.parse_args(), "service_feasibility.py", scene_figures)
 
 
 if __name__ == "__main__":
