@@ -45,8 +45,9 @@ class GraspPipeline:
     @classmethod
     def load(cls, arm: str, scene: str, weights: str = "", sampler_config: str = "") -> GraspPipeline:
         """Everything from names or paths; a missing file raises FileNotFoundError naming it."""
-        return cls(load_grasp_model(weights or None), load_arm(arm), load_scene(scene),
-                   load_sampler_options(sampler_config or None))
+        arm_model = load_arm(arm)
+        return cls(load_grasp_model(weights or None), arm_model, load_scene(scene),
+                   load_sampler_options(sampler_config or None, arm=arm_model.name))
 
     def warm_up(self, num_candidates: int = 40, **generate_options) -> float:
         """Generations on a synthetic 6 x 6 x 10 cm box standing on the scene's support (or

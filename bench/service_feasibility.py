@@ -34,7 +34,7 @@ def scene_figures(args, scene: str) -> dict:
     from armaware_ros.pipeline import GraspPipeline
 
     arm, bench = load_arm(args.arm), load_bench_scene(scene)
-    options = load_sampler_options().replace(**dict(args.option))
+    options = load_sampler_options(arm=arm.name).replace(**dict(args.option))
     pipe = GraspPipeline(load_grasp_model(args.model), arm, bench.scene, options)
     judge = GraspJudge()
     q_ref = bench.reference_configuration(arm.name)

@@ -60,9 +60,33 @@ def test_options_defaults_overrides_and_errors():
     with pytest.raises(ValueError, match="gradient_at"):
         o.replace(gradient_at="noise")
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
-                     ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0)):
+                     ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
+                     ("max_step_rad_end", 0.0)):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
+    with pytest.raises(ValueError, match="max_step_rad_end"):
+        o.replace(max_step_rad=None, max_step_rad_end=0.1)
+
+
+def test_per_arm_options(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("kappa: 50.0\narms:\n  ur5: {kappa: 20.0}\n")
+    assert load_sampler_options(f, arm="ur5").kappa == 20.0 and load_sampler_options(f, arm="x").kappa == 50.0
+    assert load_sampler_options(f, arm="ur5", kappa=7.0).kappa == 7.0  # overrides win
+    f.write_text("arms:\n  ur5: {kapa: 20.0}\n")
+    with pytest.raises(ValueError, match="arms.ur5"):
+        load_sampler_options(f)
+    f.write_text("arms: [ur5]\n")
+    with pytest.raises(ValueError, match="'arms' must map"):
+        load_sampler_options(f)
+
+
+def test_rotation_clip_schedule():
+    o = load_sampler_options(max_step_rad=1.0, max_step_rad_end=None)
+    assert [o.rotation_clip(i) for i in (0, 9, None)] == [1.0, 1.0, 1.0]
+    s = o.replace(max_step_rad_end=0.1)
+    assert s.rotation_clip(0) == 1.0 and s.rotation_clip(None) == 0.1
+    assert s.rotation_clip(9) == pytest.approx(0.1) and s.rotation_clip(3) == pytest.approx(0.7)
 
 
 def test_closed_form_gradient_matches_finite_differences(ur5):
@@ -294,7 +318,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"guidance_space": "vector"}, {"guidance_space": "vector", "gradient_clip": 5.0}, {"pose_step_gain": 1e-2},
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
-    {"branch_per_step": True},
+    {"branch_per_step": True}, {"max_step_rad_end": 0.02},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

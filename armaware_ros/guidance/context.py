@@ -206,17 +206,18 @@ class SamplingContext:
             g = torch.where(torch.isfinite(g).all(dim=-1, keepdim=True), g, torch.zeros_like(g))
             return clip_norm(g, self.options.gradient_clip)
 
-    def pose_step(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    def pose_step(self, grad_twist: torch.Tensor, v: torch.Tensor, step: int | None = None) -> torch.Tensor:
         """Twist gradient at the poses of v -> the descent step in metric pose units
-        (pose_gradient.guidance_pose_step), as a change of the normalized vectors (B, 9)."""
+        (pose_gradient.guidance_pose_step), as a change of the normalized vectors (B, 9), with
+        the rotation clip of denoising step `step` (None: after the fit; options.rotation_clip)."""
         o = self.options
         with self.timer("conversion"):
             if o.nullspace_projection:
                 T = self.cond.normalizer.to_matrix(v).double()
                 grad_twist = palm_point_nullspace(grad_twist, T, self.palm_point)
-            step = _compiled_pose_step if o.compile_constraints else guidance_pose_step
-            return step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale, o.pose_step_gain,
-                        o.guidance_length, o.max_step_m, o.max_step_rad, o.guidance_pivot == "object")
+            pose_step = _compiled_pose_step if o.compile_constraints else guidance_pose_step
+            return pose_step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale, o.pose_step_gain,
+                        o.guidance_length, o.max_step_m, o.rotation_clip(step), o.guidance_pivot == "object")
 
     # ---- the shared evaluation protocol -------------------------------------------------
     def _reach_ok(self, val: ArmValue) -> torch.Tensor:

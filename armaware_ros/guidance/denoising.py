@@ -55,7 +55,7 @@ def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -
                     x_prev = x_prev - 0.5 * out.beta_t * grad.to(x_prev.dtype)
                 else:
                     sched = 0.5 * out.beta_t if o.step_schedule == "beta" else 1.0
-                    move, lam = pose_guidance(ctx, v, value, lam, sched)
+                    move, lam = pose_guidance(ctx, v, value, lam, sched, i)
                     grad = -move  # recorded as a descent direction
                     gain = out.alpha_bar_prev**0.5 if o.apply_at == "x0" else 1.0
                     x_prev = x_prev + gain * move.to(x_prev.dtype)
@@ -65,11 +65,12 @@ def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -
     return x, history.arrays() if record else {}
 
 
-def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tensor, sched: float
-                  ) -> tuple[torch.Tensor, torch.Tensor]:
+def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tensor, sched: float,
+                  step: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """guidance_space = "pose": `guidance_iterations` descent steps in metric pose units
     (SamplingContext.pose_step, each scaled by `sched`) from the poses of v (B, 9); `value`
-    was evaluated at v with lambda_c before its update to `lam`. Each further step
+    was evaluated at v with lambda_c before its update to `lam`; `step` is the denoising step's
+    index (its rotation clip, SamplerOptions.rotation_clip). Each further step
     re-evaluates g at the moved pose and updates lambda_c again (eq. weight update); with
     branch_per_step at the IK branch of q* that `value` chose (Algorithm 1 picks q* once per
     denoising step), otherwise over the whole IK set again. Returns the change of v and the
@@ -78,7 +79,7 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
     moved, grad_twist = v, value.gradient_with(lam)
     branch = value.branch if o.branch_per_step else None
     for j in range(o.guidance_iterations):
-        moved = moved + sched * ctx.pose_step(grad_twist, moved).to(v.dtype)
+        moved = moved + sched * ctx.pose_step(grad_twist, moved, step).to(v.dtype)
         if j < o.guidance_iterations - 1:
             val = ctx.evaluate(moved, lam, gradient=True, branch=branch)
             lam = lam + o.eta_lambda * val.f_c

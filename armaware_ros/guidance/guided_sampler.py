@@ -72,9 +72,9 @@ class ArmAwareSampler:
         scene: Scene | str | Path,
         options: SamplerOptions | dict | None = None,
     ):
-        self.options = _options(options)
         self.model = model.model if isinstance(model, GraspSampler) else model
         self.arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
+        self.options = _options(options, arm=self.arm.name)
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
         self.palm_point = palm_point_of(self.arm)
         self._samplers: dict[int, GraspSampler] = {}
@@ -138,13 +138,14 @@ class ArmAwareSampler:
         return ctx.finish(method, x0, seed, hist, collides=collides, after_fit=after_fit)
 
 
-def _options(options, base: SamplerOptions | None = None) -> SamplerOptions:
+def _options(options, base: SamplerOptions | None = None, arm: str | None = None) -> SamplerOptions:
+    """options None: `base`, or config/sampler.yaml for `arm`; a dict: overrides of either."""
     if options is None:
-        return base if base is not None else load_sampler_options()
+        return base if base is not None else load_sampler_options(arm=arm)
     if isinstance(options, SamplerOptions):
         return options
     if isinstance(options, dict):
-        return (base or load_sampler_options()).replace(**options)
+        return (base or load_sampler_options(arm=arm)).replace(**options)
     raise TypeError(f"options must be SamplerOptions, a dict of overrides or None, got {type(options).__name__}")
 
 

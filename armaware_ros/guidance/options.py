@@ -37,6 +37,7 @@ class SamplerOptions:
     guidance_length: float = 0.1
     max_step_m: float | None = 0.001
     max_step_rad: float | None = 0.2
+    max_step_rad_end: float | None = None
     step_schedule: str = "constant"
     guidance_pivot: str = "object"
     guided_steps: int | None = None
@@ -81,6 +82,9 @@ class SamplerOptions:
         need(self.guidance_length > 0, "guidance_length", "must be > 0")
         need(self.max_step_m is None or self.max_step_m > 0, "max_step_m", "must be > 0 or null")
         need(self.max_step_rad is None or self.max_step_rad > 0, "max_step_rad", "must be > 0 or null")
+        need(self.max_step_rad_end is None or self.max_step_rad_end > 0, "max_step_rad_end", "must be > 0 or null")
+        need(self.max_step_rad_end is None or self.max_step_rad is not None, "max_step_rad_end",
+             "needs a max_step_rad to start from")
         need(self.step_schedule in STEP_SCHEDULE, "step_schedule", f"must be one of {STEP_SCHEDULE}")
         need(self.guidance_pivot in GUIDANCE_PIVOT, "guidance_pivot", f"must be one of {GUIDANCE_PIVOT}")
         need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
@@ -98,6 +102,17 @@ class SamplerOptions:
         need(self.pd_iterations >= 1, "pd_iterations", "must be >= 1")
         need(self.psr_iterations >= 0, "psr_iterations", "must be >= 0")
         need(self.psr_step > 0, "psr_step", "must be > 0")
+
+    def rotation_clip(self, step: int | None = None) -> float | None:
+        """The pose step's rotation clip (rad) at denoising step `step` (0 = the first of
+        num_inference_steps): max_step_rad, or from max_step_rad at the first step linearly to
+        max_step_rad_end at the last; step None (the guidance after the fit): the last value."""
+        if self.max_step_rad_end is None:
+            return self.max_step_rad
+        if step is None or self.num_inference_steps == 1:
+            return self.max_step_rad_end
+        w = step / (self.num_inference_steps - 1)
+        return (1 - w) * self.max_step_rad + w * self.max_step_rad_end
 
     def replace(self, **changes) -> SamplerOptions:
         _check_keys(changes, "override")
@@ -118,8 +133,9 @@ def default_options_path() -> Path:
     return config_dir() / "sampler.yaml"
 
 
-def load_sampler_options(path: str | Path | None = None, **overrides) -> SamplerOptions:
-    """Options from a YAML file (default config/sampler.yaml), then keyword overrides."""
+def load_sampler_options(path: str | Path | None = None, arm: str | None = None, **overrides) -> SamplerOptions:
+    """Options from a YAML file (default config/sampler.yaml), then the file's `arms` entry for
+    `arm` (per-arm settings, e.g. arms: {ur5: {max_step_rad: 0.5}}), then keyword overrides."""
     path = Path(path) if path is not None else default_options_path()
     if not path.is_file():
         raise FileNotFoundError(f"sampler options file does not exist: {path}")
@@ -129,6 +145,11 @@ def load_sampler_options(path: str | Path | None = None, **overrides) -> Sampler
         raise ValueError(f"sampler options file {path} is not valid YAML: {exc}") from exc
     if not isinstance(raw, dict):
         raise ValueError(f"sampler options file {path}: expected a mapping at the top level")
+    per_arm = raw.pop("arms", None) or {}
+    if not isinstance(per_arm, dict) or not all(isinstance(v, dict) for v in per_arm.values()):
+        raise ValueError(f"sampler options file {path}: 'arms' must map arm names to mappings of options")
     _check_keys(raw, str(path))
+    for name, entry in per_arm.items():
+        _check_keys(entry, f"{path}, arms.{name}")
     _check_keys(overrides, "overrides")
-    return SamplerOptions(**{**raw, **overrides})
+    return SamplerOptions(**{**raw, **per_arm.get(arm, {}), **overrides})
