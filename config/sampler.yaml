@@ -19,7 +19,10 @@ gradient_clip: 1.0             # vector: max norm of dg/dv per candidate (null: 
 pose_step_gain: 0.0005         # pose: step = -gain (G_p, G_w / guidance_length^2) before the clips (m^2)
 guidance_length: 0.1           # pose: metres per radian of the step's metric
 max_step_m: 0.001              # pose: max translation per step (m; null: off)
-max_step_rad: 0.2              # pose: max rotation per step (rad; null: off)
+max_step_rad: 0.2              # pose: max rotation per step (rad; null: off); the UR5's is 0.5 (arms, at the end)
+max_step_rad_end: null         # pose: the rotation clip at the last denoising step and after the fit, linear from
+                               #   max_step_rad at the first (null: max_step_rad throughout; with compile_constraints
+                               #   each clip value compiles the pose step once more). Pilots: docs/results.md
 guidance_pivot: object         # pose: rotate about the object's cloud centroid (object) or the wrist origin (wrist)
 apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it (the step times sqrt(abar_prev));
                                #   xt = add the step to x_{t-1} as the paper's update does
@@ -79,3 +82,13 @@ pd_joint_samples: 8            # PD: initial joint samples per candidate (best o
 pd_iterations: 3               # PD: differential-IK iterations per denoising step
 psr_iterations: 20             # PSR: refinement steps after sampling
 psr_step: 0.05                 # PSR: step size on grad g in the normalized pose space
+# Per-arm settings, over the ones above for that arm (load_sampler_options(arm=...); ArmAwareSampler
+# and grasp_server pass the arm's name). UR5: rotation steps up to 0.5 rad. 80 objects per scene
+# (fifteenth session, docs/results.md "Rotation clip"): FR S1 / S2 / S3 / B / R 46.6 / 48.5 / 53.4 / 95.8 / 67.3
+# -> 48.9 / 50.0 / 60.9 / 97.3 / 73.5 %, SR and OSR up in every scene, GSR within -2.8 / +1.7 points;
+# on all 220: S1-S3 FR 46.9 / 46.9 / 54.0 -> 49.2 / 50.2 / 62.9 % with GSR ratios to RS 0.97 / 0.95 / 0.91.
+# The Panda keeps 0.2: at 0.5 its GSR falls 8-10 points (S1 / S4) and SR does not rise.
+arms:
+  ur5:
+    max_step_rad: 0.5
+

@@ -68,6 +68,18 @@ def test_options_defaults_overrides_and_errors():
         o.replace(max_step_rad=None, max_step_rad_end=0.1)
 
 
+def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
+    assert load_sampler_options(arm="ur5").max_step_rad == 0.5  # config/sampler.yaml, arms.ur5
+    assert load_sampler_options(arm="panda").max_step_rad == load_sampler_options().max_step_rad == 0.2
+    sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
+    assert sampler.options.max_step_rad == 0.5
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    base = sampler.sample(cloud, num_candidates=8, seed=1)
+    # a dict of overrides starts from the sampler's per-arm options, not from the file's top level
+    same = sampler.sample(cloud, num_candidates=8, seed=1, options={"kappa": sampler.options.kappa})
+    np.testing.assert_array_equal(base.pose_vectors, same.pose_vectors)
+
+
 def test_per_arm_options(tmp_path):
     f = tmp_path / "s.yaml"
     f.write_text("kappa: 50.0\narms:\n  ur5: {kappa: 20.0}\n")
