@@ -216,8 +216,9 @@ class SamplingContext:
                 T = self.cond.normalizer.to_matrix(v).double()
                 grad_twist = palm_point_nullspace(grad_twist, T, self.palm_point)
             pose_step = _compiled_pose_step if o.compile_constraints else guidance_pose_step
-            return pose_step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale, o.pose_step_gain,
-                        o.guidance_length, o.max_step_m, o.rotation_clip(step), o.guidance_pivot == "object")
+            return pose_step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale,
+                             o.pose_step_gain, o.guidance_length, o.max_step_m, o.rotation_clip(step),
+                             o.guidance_pivot == "object")
 
     # ---- the shared evaluation protocol -------------------------------------------------
     def _reach_ok(self, val: ArmValue) -> torch.Tensor:
