@@ -38,6 +38,7 @@ from armaware_ros.data.objects import convex_parts
 from armaware_ros.geometry.pose_vector import matrix_to_pose7, pose7_to_matrix
 from armaware_ros.model import GraspSampler, load_grasp_model
 from armaware_ros.model.sampler import resample_cloud
+from armaware_ros.model.weights import weights_label
 from armaware_ros.sim.grasp_check import GraspCheck
 from armaware_ros.sim.hand_model import HandModel
 
@@ -204,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     clusters = [o["approach_clusters"] for o in per_object]
     figures = {
         "command": command,
-        "weights": str(model.weights_path),
+        "weights": weights_label(model.weights_path),
         "dataset_version": manifest.version,
         "hand": manifest.hand,
         "test_objects": len(per_object),

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shlex
 import sys
 import time
@@ -373,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.synthetic_model:
         model = "synthetic"
     else:
-        from armaware_ros.model.weights import default_weights_path
+        from armaware_ros.model.weights import default_weights_path, weights_label
 
         model = str(Path(args.weights) if args.weights else default_weights_path())
         if not Path(model).is_file():
@@ -427,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
         "objects": len(results),
         "grasps_per_object": args.grasps_per_object,
         "seed": args.seed,
-        "model": model if model == "synthetic" else os.path.relpath(model, REPO_ROOT),
+        "model": model if model == "synthetic" else weights_label(model),
         "model_metadata": _model_metadata(model),
         "gsr": not args.no_gsr,
         "methods": aggregate(results, labels, joint),

@@ -113,10 +113,10 @@ def main(argv: list[str] | None = None) -> int:
 
         model, model_name = synthetic_grasp_model(), "synthetic"
     else:
-        from armaware_ros.model.weights import default_weights_path, load_grasp_model
+        from armaware_ros.model.weights import default_weights_path, load_grasp_model, weights_label
 
         path = Path(args.weights) if args.weights else default_weights_path()
-        model, model_name = load_grasp_model(path), str(path)
+        model, model_name = load_grasp_model(path), weights_label(path)
     arm = load_arm(args.arm)
     overrides = {}
     for item in args.set:

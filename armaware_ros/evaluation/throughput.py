@@ -49,10 +49,10 @@ def _model(weights: str | None, synthetic: bool):
         from armaware_ros.evaluation.synthetic_model import synthetic_grasp_model
 
         return synthetic_grasp_model(), "synthetic"
-    from armaware_ros.model.weights import default_weights_path, load_grasp_model
+    from armaware_ros.model.weights import default_weights_path, load_grasp_model, weights_label
 
     path = Path(weights) if weights else default_weights_path()
-    return load_grasp_model(path), str(path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path)
+    return load_grasp_model(path), weights_label(path)
 
 
 def request(arm: str, scene: str, model, steps: int, seed: int):

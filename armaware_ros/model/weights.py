@@ -39,6 +39,13 @@ def default_weights_path() -> Path:
     return installed if installed.exists() else source
 
 
+def weights_label(path: str | Path) -> str:
+    """How reports name a weights file: relative to the source tree when inside it (the same
+    label on every checkout), else the absolute path."""
+    path, root = Path(path).resolve(), Path(__file__).resolve().parents[2]
+    return str(path.relative_to(root)) if path.is_relative_to(root) else str(path)
+
+
 def save_grasp_model(model: GraspModel, path: str | Path, metadata: dict | None = None) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
