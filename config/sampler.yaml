@@ -37,6 +37,7 @@ guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated 
 # "Branch per step". Off by default.
 branch_per_step: false
 guided_steps: null             # guide only the first N denoising steps (null: all)
+unguided_final_steps: 0        # leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
 alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)

@@ -61,7 +61,7 @@ def test_options_defaults_overrides_and_errors():
         o.replace(gradient_at="noise")
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
-                     ("max_step_rad_end", 0.0)):
+                     ("max_step_rad_end", 0.0), ("unguided_final_steps", -1)):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
     with pytest.raises(ValueError, match="max_step_rad_end"):
@@ -99,6 +99,14 @@ def test_rotation_clip_schedule():
     s = o.replace(max_step_rad_end=0.1)
     assert s.rotation_clip(0) == 1.0 and s.rotation_clip(None) == 0.1
     assert s.rotation_clip(9) == pytest.approx(0.1) and s.rotation_clip(3) == pytest.approx(0.7)
+
+
+def test_guided_denoising_steps():
+    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_final_steps=0)
+    assert all(o.guides_step(i) for i in range(10))
+    assert [i for i in range(10) if o.replace(unguided_final_steps=2).guides_step(i)] == list(range(8))
+    assert [i for i in range(10) if o.replace(guided_steps=3).guides_step(i)] == [0, 1, 2]
+    assert not any(o.replace(guided_steps=9, unguided_final_steps=10).guides_step(i) for i in range(10))
 
 
 def test_closed_form_gradient_matches_finite_differences(ur5):
@@ -330,7 +338,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"guidance_space": "vector"}, {"guidance_space": "vector", "gradient_clip": 5.0}, {"pose_step_gain": 1e-2},
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
-    {"branch_per_step": True}, {"max_step_rad_end": 0.02},
+    {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

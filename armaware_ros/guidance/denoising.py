@@ -18,7 +18,7 @@ space; then one of two steps (options.guidance_space):
   such steps per denoising step, g re-evaluated (and lambda_c updated) after each.
 
 With gradient_at = "xt" the gradient is taken at x_t instead; `guided_steps` limits
-guidance to the first steps.
+guidance to the first steps, `unguided_final_steps` leaves the last ones to the model.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -
         with ctx.timer("network"):
             out = ctx.sampler.denoise_step(ctx.cond, x, t)
         x_prev = out.prev_sample.clone()
-        guide = guided and (o.guided_steps is None or i < o.guided_steps)
+        guide = guided and o.guides_step(i)
         if guide or record:
             v = out.pred_original_sample if o.gradient_at == "x0" else x
             value = ctx.evaluate(v, lam, gradient=guide)

@@ -41,6 +41,7 @@ class SamplerOptions:
     step_schedule: str = "constant"
     guidance_pivot: str = "object"
     guided_steps: int | None = None
+    unguided_final_steps: int = 0
     guidance_iterations: int = 5
     branch_per_step: bool = False
     apply_at: str = "x0"
@@ -88,6 +89,7 @@ class SamplerOptions:
         need(self.step_schedule in STEP_SCHEDULE, "step_schedule", f"must be one of {STEP_SCHEDULE}")
         need(self.guidance_pivot in GUIDANCE_PIVOT, "guidance_pivot", f"must be one of {GUIDANCE_PIVOT}")
         need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
+        need(self.unguided_final_steps >= 0, "unguided_final_steps", "must be >= 0")
         need(self.guidance_iterations >= 1, "guidance_iterations", "must be >= 1")
         need(self.apply_at in APPLY_AT, "apply_at", f"must be one of {APPLY_AT}")
         need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
@@ -113,6 +115,12 @@ class SamplerOptions:
             return self.max_step_rad_end
         w = step / (self.num_inference_steps - 1)
         return (1 - w) * self.max_step_rad + w * self.max_step_rad_end
+
+    def guides_step(self, step: int) -> bool:
+        """Whether denoising step `step` (0 = the first of num_inference_steps) is guided:
+        within the first guided_steps and before the last unguided_final_steps."""
+        return ((self.guided_steps is None or step < self.guided_steps)
+                and step < self.num_inference_steps - self.unguided_final_steps)
 
     def replace(self, **changes) -> SamplerOptions:
         _check_keys(changes, "override")
