@@ -111,6 +111,7 @@ def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
     Without the guidance after the fit, which moves the sphere-infeasible candidates until the
     spheres clear them and so leaves the spheres less to reject."""
     pipe = corridor_pipeline
+    check = pipe.collision_check(pipe._file_scene)
     mesh_feasible = sphere_feasible = gained = 0
     for seed in (2, 4, 5):  # over a few requests: in one, the spheres may happen to reject nothing the meshes clear
         request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=seed)
@@ -119,8 +120,12 @@ def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
         if seed == 2:
             assert not np.array_equal(pipe.generate(request).wrist_poses, meshes.wrist_poses)  # the default: 5 steps
         by_pose = {m.tobytes(): f for m, f in zip(meshes.wrist_poses, meshes.feasible, strict=True)}
-        pairs = zip(spheres.wrist_poses, spheres.feasible, strict=True)
-        gained += sum(by_pose[s.tobytes()] and not f for s, f in pairs)
+        on_meshes = np.array([by_pose[s.tobytes()] for s in spheres.wrist_poses])
+        gained += int((on_meshes & ~spheres.feasible).sum())
+        lost = spheres.feasible & ~on_meshes  # the meshes must see the robot in the scene there
+        if lost.any():
+            hits_obstacle, _ = check.verdicts(spheres.arm_joints[lost], spheres.hand_joints[lost])
+            assert hits_obstacle.all()
         mesh_feasible, sphere_feasible = mesh_feasible + meshes.num_feasible, sphere_feasible + spheres.num_feasible
     assert mesh_feasible > sphere_feasible and gained > 0
     with pytest.raises(ValueError, match="collision_check must be one of"):
