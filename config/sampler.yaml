@@ -17,9 +17,9 @@ nullspace_projection: false    # project grad g onto the null space of "keep the
 guidance_space: pose           # pose | vector
 gradient_clip: 1.0             # vector: max norm of dg/dv per candidate (null: off); also PSR's clip
 pose_step_gain: 0.0005         # pose: step = -gain (G_p, G_w / guidance_length^2) before the clips (m^2)
-guidance_length: 0.1           # pose: metres per radian of the step's metric
+guidance_length: 0.1           # pose: metres per radian of the step's metric (the UR5's: 0.05, arms)
 max_step_m: 0.001              # pose: max translation per step (m; null: off)
-max_step_rad: 0.2              # pose: max rotation per step (rad; null: off); the UR5's is 0.5 (arms, at the end)
+max_step_rad: 0.2              # pose: max rotation per step (rad; null: off); the UR5's is 2.0 (arms, at the end)
 max_step_rad_end: null         # pose: the rotation clip at the last denoising step and after the fit, linear from
                                #   max_step_rad at the first (null: max_step_rad throughout; with compile_constraints
                                #   each clip value compiles the pose step once more). Pilots: docs/results.md
@@ -37,12 +37,12 @@ guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated 
 # "Branch per step". Off by default.
 branch_per_step: false
 guided_steps: null             # guide only the first N denoising steps (null: all)
-unguided_final_steps: 0        # leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
+unguided_final_steps: 0        # (the UR5's: 1, arms) leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
 alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)
 kappa: 100.0                   # softplus sharpness of f_colli (1/m)
-lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given)
+lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given) (the UR5's: 0.25, arms)
 lambda_q: 0.05                 # damping of the pseudo-inverse (J^T J + lambda_q^2 I)^-1 J^T
 rotation_weight: 0.1           # metres per radian in f_reach = 1/2 (|dp|^2 + w^2 |drot|^2)
 use_reach: true                # the "w/o" ablations switch one constraint off
@@ -73,7 +73,7 @@ fit_keeps_feasibility: false
 # the fit is scene-blind and undid part of the guidance. 5 from the 220-object runs of 0 / 5 / 10 / 20
 # (docs/results.md, "Guidance after the fit"): UR5 FR S1-S3 38.6 / 36.7 / 39.2 -> 46.9 / 46.9 / 54.0 %
 # with every GSR ratio to RS >= 0.9 (10 and 20 raise FR further and take S3's below). 0: off.
-guidance_after_fit: 5
+guidance_after_fit: 5          # the UR5's: 6 (arms)
 refit_after_guidance: false     # fit the moved grasps once more (a pilot: less FR, GSR no better)
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005
@@ -84,12 +84,18 @@ pd_iterations: 3               # PD: differential-IK iterations per denoising st
 psr_iterations: 20             # PSR: refinement steps after sampling
 psr_step: 0.05                 # PSR: step size on grad g in the normalized pose space
 # Per-arm settings, over the ones above for that arm (load_sampler_options(arm=...); ArmAwareSampler
-# and grasp_server pass the arm's name). UR5: rotation steps up to 0.5 rad. 80 objects per scene
-# (fifteenth session, docs/results.md "Rotation clip"): FR S1 / S2 / S3 / B / R 46.6 / 48.5 / 53.4 / 95.8 / 67.3
-# -> 48.9 / 50.0 / 60.9 / 97.3 / 73.5 %, SR and OSR up in every scene, GSR within -2.8 / +1.7 points;
-# on all 220: S1-S3 FR 46.9 / 46.9 / 54.0 -> 49.2 / 50.2 / 62.9 % with GSR ratios to RS 0.97 / 0.95 / 0.91.
-# The Panda keeps 0.2: at 0.5 its GSR falls 8-10 points (S1 / S4) and SR does not rise.
+# and grasp_server pass the arm's name). The UR5 (sixteenth session, docs/results.md "Unguided final
+# step"): rotation four times cheaper in the step's metric (guidance_length 0.05) with steps up to
+# 2 rad, the last denoising step left to the model, which re-forms the grasp at the turned approach,
+# 6 steps after the fit, and lambda_s 0.25 (the joint term's rotation is four times cheaper too:
+# at lambda_s 1 R's FR fell from 77.5 to 41.5 % on 20 objects). 220 objects, against the fifteenth
+# session's UR5 settings (max_step_rad 0.5 and the top level's): S1 / S2 / S3 FR 49.2 / 50.2 / 62.9
+# -> see docs/results.md, with every GSR ratio to RS >= 0.9; B CFR 99.0 -> 95.6; S2 OSR 82.7 -> 80.0.
+# The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:
-    max_step_rad: 0.5
-
+    guidance_length: 0.05
+    max_step_rad: 2.0
+    unguided_final_steps: 1
+    guidance_after_fit: 6
+    lambda_s: 0.25

@@ -69,10 +69,13 @@ def test_options_defaults_overrides_and_errors():
 
 
 def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
-    assert load_sampler_options(arm="ur5").max_step_rad == 0.5  # config/sampler.yaml, arms.ur5
-    assert load_sampler_options(arm="panda").max_step_rad == load_sampler_options().max_step_rad == 0.2
+    def arm_keys(o):
+        return (o.guidance_length, o.max_step_rad, o.unguided_final_steps, o.guidance_after_fit, o.lambda_s)
+
+    assert arm_keys(load_sampler_options(arm="ur5")) == (0.05, 2.0, 1, 6, 0.25)  # config/sampler.yaml, arms.ur5
+    assert arm_keys(load_sampler_options(arm="panda")) == arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0)
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
-    assert sampler.options.max_step_rad == 0.5
+    assert arm_keys(sampler.options) == (0.05, 2.0, 1, 6, 0.25)
     cloud = box_cloud((0.59, 0.0, 0.25))
     base = sampler.sample(cloud, num_candidates=8, seed=1)
     # a dict of overrides starts from the sampler's per-arm options, not from the file's top level
