@@ -403,11 +403,13 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     def run(method, **options):
         return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method=method, options=options)
 
-    fit, after = run("guided", guidance_after_fit=0), run("guided", guidance_after_fit=5)
-    np.testing.assert_array_equal(run("guided").wrist_poses, after.wrist_poses)  # 5: the default
+    steps = corridor_sampler.options.guidance_after_fit  # the arm's default (config/sampler.yaml)
+    assert steps > 0
+    fit, after = run("guided", guidance_after_fit=0), run("guided", guidance_after_fit=steps)
+    np.testing.assert_array_equal(run("guided").wrist_poses, after.wrist_poses)
     assert not np.allclose(fit.wrist_poses, after.wrist_poses)
     np.testing.assert_array_equal(after.hand_joints, fit.hand_joints)  # the fitted joints are held
-    assert after.f.mean() < fit.f.mean()  # five more descent steps on g (all constraints, lambda_c_init)
+    assert after.f.mean() < fit.f.mean()  # more descent steps on g (all constraints, lambda_c_init)
     assert "guidance_after_fit" in after.timings
     # only the candidates the fit left infeasible (sphere / IK verdict) are moved
     moved = ~np.isclose(after.wrist_poses, fit.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))

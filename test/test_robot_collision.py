@@ -71,8 +71,9 @@ def test_a_folded_q_star_gets_another_branch_of_the_same_wrist_pose(corridor_pip
     sampler = pipe._file_sampler
     check = pipe.collision_check(pipe._file_scene)
     # Joint proximity to a configuration in another wrist branch pulls some candidates into folds
-    # that the sphere model calls feasible (seed 1: one of 40).
-    res = sampler.sample(box_cloud((0.6, 0.0, 0.26)), q_cur=AWAY, num_candidates=40, seed=1,
+    # that the sphere model calls feasible (seed 5: one of 40 at the UR5's sixteenth-session defaults;
+    # seed 1, used before, has none at lambda_s 0.25).
+    res = sampler.sample(box_cloud((0.6, 0.0, 0.26)), q_cur=AWAY, num_candidates=40, seed=5,
                          options={"use_joint": True})
     rows = res.feasible & check.self_colliding(res.arm_joints, res.hand_joints)
     assert rows.any()
