@@ -57,7 +57,7 @@ if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param kappa --values 20,50,100,500 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 --objects 20 --no-rs "${X[@]}"
-  $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,1,10,100 --objects 20 --no-rs "${X[@]}"
+  $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,0.25,1,10,100 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param lambda_c_init --values 3,30,300 --param2 eta_lambda --values2 0,300,3000 \
     --objects 12 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param num_inference_steps --values 5,10,15,20 --objects 12 --no-rs "${X[@]}"

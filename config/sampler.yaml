@@ -90,7 +90,9 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # 6 steps after the fit, and lambda_s 0.25 (the joint term's rotation is four times cheaper too:
 # at lambda_s 1 R's FR fell from 77.5 to 41.5 % on 20 objects). 220 objects, against the fifteenth
 # session's UR5 settings (max_step_rad 0.5 and the top level's): S1 / S2 / S3 FR 49.2 / 50.2 / 62.9
-# -> see docs/results.md, with every GSR ratio to RS >= 0.9; B CFR 99.0 -> 95.6; S2 OSR 82.7 -> 80.0.
+# -> 68.0 / 60.2 / 85.6 % with GSR ratios to RS 1.01 / 0.91 / 0.96 and SR +3.6 to +12.9 points, R FR
+# 73.3 -> 84.5 %; B CFR 99.0 -> 95.6 %, S2 OSR 82.7 -> 80.0 %. 6 steps after the fit: at 7 S2's GSR
+# ratio is 0.89, at 5 B's CFR 94.3 %.
 # The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:
