@@ -118,8 +118,8 @@ def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
         request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=seed)
         meshes, spheres = (pipe.generate(request, collision_check=c, guidance_after_fit=0)
                            for c in ("meshes", "spheres"))
-        if seed == 2:
-            assert not np.array_equal(pipe.generate(request).wrist_poses, meshes.wrist_poses)  # the default: 5 steps
+        if seed == 2:  # the default takes its steps after the fit
+            assert not np.array_equal(pipe.generate(request).wrist_poses, meshes.wrist_poses)
         by_pose = {m.tobytes(): f for m, f in zip(meshes.wrist_poses, meshes.feasible, strict=True)}
         on_meshes = np.array([by_pose[s.tobytes()] for s in spheres.wrist_poses])
         gained += int((on_meshes & ~spheres.feasible).sum())
