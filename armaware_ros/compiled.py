@@ -33,6 +33,11 @@ class CompiledFunction:
         return self._compiled is False
 
     def __call__(self, *args, **kwargs):
+        if torch.compiler.is_compiling():
+            # Traced into an enclosing compiled function's graph. Initializing here would store
+            # what dynamo makes of the nested torch.compile (the plain function), so every later
+            # call from eager code would run uncompiled.
+            return self.fn(*args, **kwargs)
         if self._compiled is None:
             self._compiled = torch.compile(self.fn, dynamic=self.dynamic)
         if self._compiled is not False:

@@ -49,13 +49,13 @@ use_reach: true                # the "w/o" ablations switch one constraint off
 use_collision: true
 use_joint: true
 hand_spheres: true             # the hand's spheres (at x, with predicted joints) join the collision term
-# torch.compile the whole constraint evaluation (IK set, FK, clearance, costs, gradient) as one
-# graph. Pays for small batches, where the ~600 eager kernels' fixed cost dominates: 40 poses
-# 2-3x faster (the service). 1000 poses (bench/throughput_pair.py, eleventh session, three runs):
-# Panda 370-381 -> 470-473 grasps/s, UR5 447-491 -> 454-472 (its eager evaluation skips the clearance
-# of branches that cannot be q*, which a graph cannot). Compiles 30-90 s per variant on first use in a
-# process (with / without q_cur, with / without gradient) and once more at the first new batch
-# size, so it is off by default (grasp_server parameter compile_constraints).
+# torch.compile the constraint evaluation (IK set, FK, clearance, costs, gradient). Tens of poses
+# (the service): one graph, 2-3x faster, where the ~600 eager kernels' fixed cost dominates. From
+# 256 poses on: two graphs around the eager part of the branch pruning (seventeenth session);
+# 1000 candidates paired (bench/throughput_pair.py): UR5 549 -> 839, Panda 443 -> 686 grasps/s, the
+# same feasible counts. The same samples to float rounding. Compiles 30-90 s per variant on first
+# use in a process (with / without q_cur, with / without gradient) and once more at the first new
+# batch size, so it is off by default (grasp_server parameter compile_constraints).
 compile_constraints: false
 # Fit every finished grasp to the observed cloud before it is judged (armaware_ros.model.cloud_fit,
 # the same for every method): back the hand off until clear, close the fingers to first contact.

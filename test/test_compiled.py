@@ -34,3 +34,24 @@ def test_failed_compilation_warns_once_and_calls_the_eager_function(monkeypatch,
     assert f.failed and not f.compiled and len(calls) == 2
     warnings = [r for r in caplog.records if "compiling a test function failed" in r.getMessage()]
     assert len(warnings) == 1 and "no C++ compiler" in warnings[0].getMessage()
+
+
+def test_a_function_first_called_inside_another_compiled_one_is_compiled_for_eager_calls():
+    """The first call inside an enclosing torch.compile'd function is traced into that graph;
+    it must not leave the plain function behind for the calls from eager code (it once did:
+    the clearance kernel then ran uncompiled, 2x slower, whenever the compiled constraint
+    evaluation called it first)."""
+    compiled_calls = []
+
+    def fn(x):
+        compiled_calls.append(torch.compiler.is_compiling())  # True where dynamo runs the function
+        return x * 2.0 + 1.0
+
+    inner = CompiledFunction(fn, "an inner function")
+    outer = torch.compile(lambda x: inner(x) - 1.0)
+    x = torch.arange(4.0)
+    assert torch.equal(outer(x), 2.0 * x)
+    compiled_calls.clear()
+    for _ in range(2):
+        assert torch.equal(inner(x), 2.0 * x + 1.0)
+    assert inner.compiled and compiled_calls == [True, True]

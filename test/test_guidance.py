@@ -169,6 +169,39 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     assert eager.clearance.lt(0).any()  # the collision branch of the gradient is exercised
 
 
+def test_compiled_evaluation_of_a_large_batch_keeps_the_branch_pruning(ur5):
+    """From PRUNE_MIN_POSES poses on, evaluate_compiled runs two graphs around the eager pruned
+    clearance: the same q*, g and gradient as the eager evaluation, through both graphs, with
+    branches skipped."""
+    from armaware_ros.guidance.arm_value import PRUNE_MIN_POSES
+
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    B = PRUNE_MIN_POSES
+    gen = torch.Generator().manual_seed(3)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
+        B, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    x[:50, :3, 3] += 0.3  # out of reach
+    hand = 0.3 * torch.rand(B, 16, generator=gen, dtype=torch.float64)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((B,), 30.0, dtype=torch.float64), alpha=0.7)
+    eager = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
+    rows = []
+    inner = c._arm_clearance_rows
+    c._arm_clearance_rows = lambda fk, r, dtype: (rows.append(r.numel()), inner(fk, r, dtype))[1]
+    compiled = c.evaluate_compiled(x, w, q_cur=q_cur, hand_joints=hand, check=False)
+    assert c._compiled_terms.compiled and c._compiled_value.compiled and not c._compiled_evaluate.compiled
+    assert sum(rows) < B * 8  # pruned: the graph evaluates the first branch, eager the rest
+    torch.testing.assert_close(compiled.branch, eager.branch)
+    torch.testing.assert_close(compiled.q, eager.q, rtol=0, atol=1e-9)
+    torch.testing.assert_close(compiled.f, eager.f, rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(compiled.clearance, eager.clearance, rtol=0, atol=1e-6)
+    torch.testing.assert_close(compiled.grad_twist, eager.grad_twist, rtol=1e-4, atol=1e-5)
+    assert eager.clearance.lt(0).any() and eager.clearance.gt(0).any()
+    no_gradient = c.evaluate_compiled(x, w, q_cur=q_cur, hand_joints=hand, gradient=False)
+    assert no_gradient.grad_twist is None and torch.equal(no_gradient.f, compiled.f)
+
+
 def test_compiled_pose_step_and_joint_regressor_match_the_eager_ones(corridor_sampler):
     """compile_constraints also compiles the guidance pose step and the hand-joint regressor:
     the same steps (gradients over five orders of magnitude, a non-finite row zeroed) and joints."""
@@ -216,7 +249,7 @@ def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
     assert full.clearance.lt(0).any() and full.clearance.gt(0).any()
     rows = []
     inner = c._arm_clearance_rows
-    c._arm_clearance_rows = lambda fk, r: (rows.append(r.numel()), inner(fk, r))[1]
+    c._arm_clearance_rows = lambda fk, r, dtype: (rows.append(r.numel()), inner(fk, r, dtype))[1]
     c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, prune_branches=True)
     assert sum(rows) < 200 * 8
 

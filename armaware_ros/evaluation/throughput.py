@@ -3,7 +3,7 @@
     python -m armaware_ros.evaluation.throughput --arms ur5,panda --scene s1 --threads 2
 
 1000 candidates, T_N = 10, all constraints on, one cloud in the scene, best of --repeats
-runs on --threads torch threads (default 2: both cores of the target CPU, one sampling at a
+runs after --warmup untimed ones on --threads torch threads (default 2: both cores of the target CPU, one sampling at a
 time). ms per feasible grasp = time / (number of candidates the sphere / IK model calls
 feasible); ms per successful grasp divides that by GSR taken from the arm's benchmark JSON
 of the same scene (docs/results/bench_<arm>_<scene>.json) when it exists. Writes
@@ -68,12 +68,16 @@ def request(arm: str, scene: str, model, steps: int, seed: int):
 
 
 def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int,
-            guided_options: dict | None = None) -> dict:
+            guided_options: dict | None = None, warmup: int = 1) -> dict:
+    """Best of `repeats` timed runs per method, after `warmup` untimed ones (lazy set-up, and with
+    compile_constraints the compilation, which would otherwise land in the timed runs)."""
     sampler, cloud, q_cur = request(arm, scene, model, steps, seed)
     out = {}
     for method in ("guided", "rs"):
         best, res = None, None
         options = guided_options if method == "guided" and guided_options else None
+        for _ in range(warmup):
+            sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed, method=method, options=options)
         for r in range(repeats):
             start = time.perf_counter()
             res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method,
@@ -99,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--candidates", type=int, default=1000)
     p.add_argument("--steps", type=int, default=10)
     p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--warmup", type=int, default=1, help="untimed runs per method before the timed ones")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--weights", default=None)
@@ -120,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
               "steps": args.steps, "threads": args.threads, "guided_options": guided_options}
     short = report["scene"].split("_")[0]
     for arm in args.arms.split(","):
-        m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options)
+        m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options,
+                    args.warmup)
         entry = {
             "grasps_per_s": m["guided"]["grasps_per_s"],
             "rs_grasps_per_s": m["rs"]["grasps_per_s"],

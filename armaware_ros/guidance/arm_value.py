@@ -29,6 +29,7 @@ IK, sphere and scene models of armaware_ros.kinematics / armaware_ros.scene.
 
 from __future__ import annotations
 
+import functools
 import threading
 from dataclasses import dataclass
 
@@ -40,7 +41,7 @@ from armaware_ros.compiled import CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
-from armaware_ros.kinematics.tree import FkResult, rotate
+from armaware_ros.kinematics.tree import FkResult, mat_mat, rotate
 from armaware_ros.scene.scene import Scene
 
 PRUNE_MIN_POSES = 256  # ArmConstraints.evaluate prunes IK branches from this batch size on
@@ -127,14 +128,21 @@ class ArmConstraints:
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
         self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
+        self._compiled_terms = CompiledFunction(self._branch_terms, "the constraint evaluation's branch terms",
+                                                dynamic=None)
+        self._compiled_value = CompiledFunction(self._value_at_argmin, "the constraint evaluation's value",
+                                                dynamic=None)
         self._compiled_lock = threading.Lock()
 
     def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, check: bool = True, **kwargs) -> ArmValue:
-        """`evaluate` through torch.compile (one graph after the input checks, per combination
-        of options): the same values, 2-3x faster for tens of poses; for 1000 no faster with the
-        UR5 (whose eager call prunes branches) and 23-28 % faster with the Panda
-        (SamplerOptions.compile_constraints). Compiling takes 30-90 s on this CPU, and once
-        more for the first new batch size, after which the batch dimension is symbolic.
+        """`evaluate` through torch.compile: the same values to float rounding
+        (SamplerOptions.compile_constraints). Below PRUNE_MIN_POSES poses (the service's tens)
+        one graph per combination of options, 2-3x faster than eager. From PRUNE_MIN_POSES on,
+        where eager skips the clearance of branches that cannot be q* (which a graph cannot
+        do: the rows are data-dependent), two graphs around that pruned clearance: the
+        branch terms (IK, FK, reach, joint, the hand's clearance) and q* with the gradient.
+        Compiling takes 30-90 s on this CPU, and once more for the first new batch size,
+        after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
         share one ArmConstraints between threads (grasp_server runs all its torch work on one).
         Falls back to `evaluate`, with a warning, if compiling fails. check=False skips the input
@@ -144,7 +152,16 @@ class ArmConstraints:
         if check:
             self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)
         with self._compiled_lock:
+            if x.shape[0] >= PRUNE_MIN_POSES and kwargs.get("branch") is None:
+                return self._pruned_compiled(x, weights, **kwargs)
             return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
+
+    def _pruned_compiled(self, x: torch.Tensor, weights: CostWeights, q_cur=None, q_ref=None, hand_joints=None,
+                         num_ik_solutions=None, gradient: bool = True, branch=None) -> ArmValue:
+        """evaluate_compiled's path for large batches: compiled terms, eager pruning, compiled value."""
+        terms = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, None, fusible=True)
+        d_arm, s_arm = self._remaining_clearance(terms.fk_float, *terms.first_branch)
+        return self._compiled_value(x, weights, terms, d_arm, s_arm, q_cur, gradient)
 
     def _check_inputs(self, x, q_cur, q_ref, hand_joints, compiled: bool = False) -> None:
         """The validation `evaluate` does unless check=False: outside the compiled graph, whose
@@ -185,6 +202,12 @@ class ArmConstraints:
         d, s = self._kernel(self.scene, R.float(), p.float(), frame, centre[None].float(), radius.float())
         return d.to(R.dtype), s
 
+    def _subset_clearance(self, fk: FkResult) -> torch.Tensor:
+        """(B, K) clearance of the largest sphere of each frame (an upper bound of arm_clearance)."""
+        B, K, F_ = fk.R.shape[:3]
+        d, _ = self._sphere_clearance(fk.R.reshape(B * K, F_, 3, 3), fk.p.reshape(B * K, F_, 3), self._subset)
+        return d.view(B, K)
+
     def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs) -> tuple[torch.Tensor, torch.Tensor]:
         """arm_clearance for the branches that can be q* only; for the others an upper bound.
 
@@ -194,28 +217,45 @@ class ArmConstraints:
         (in floating point too: the same `costs`). The branch with the smallest bound is
         evaluated first; a branch whose bound exceeds that branch's f cannot be the argmin and
         keeps its bound, so its f stays above the minimum. g, q* and grad g are those of the
-        full evaluation. UR5, 1000 candidates in S1: about half the branches are evaluated."""
-        B, K, F_ = fk.R.shape[:3]
-        d_sub, _ = self._sphere_clearance(fk.R.reshape(B * K, F_, 3, 3), fk.p.reshape(B * K, F_, 3), self._subset)
+        full evaluation. UR5, 1000 candidates in S1: about half the branches are evaluated.
+        fk may be float32 (the kernel's dtype); the clearances are returned in d_hand's dtype."""
+        d_arm, s_arm, more = self._first_branch_clearance(fk, d_hand, costs)
+        return self._remaining_clearance(fk, d_arm, s_arm, more)
+
+    def _first_branch_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs
+                                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """_pruned_arm_clearance's first part, without data-dependent shapes: the clearance (B * K,)
+        with the branch of smallest bound evaluated and the bound elsewhere, its sphere, and the
+        branches (B * K,) bool that still need evaluating."""
+        B, K = fk.R.shape[:2]
+        d_sub = self._subset_clearance(fk).to(d_hand.dtype).reshape(-1)
         d_bound = torch.minimum(d_sub.view(B, K), d_hand[:, None])
         bound = costs(d_bound)[0]
         first = bound.argmin(dim=1)
         rows = torch.arange(B) * K + first
         d_arm = d_sub.clone()  # the bound stands for the branches that are not evaluated
         s_arm = torch.zeros(B * K, dtype=torch.long)
-        d_arm[rows], s_arm[rows] = self._arm_clearance_rows(fk, rows)
+        d_arm[rows], s_arm[rows] = self._arm_clearance_rows(fk, rows, d_arm.dtype)
         f_first = costs(torch.minimum(d_arm.view(B, K), d_bound))[0].gather(1, first[:, None])
         more = (bound <= f_first).view(-1)
         more[rows] = False
+        return d_arm, s_arm, more
+
+    def _remaining_clearance(self, fk: FkResult, d_arm: torch.Tensor, s_arm: torch.Tensor, more: torch.Tensor
+                             ) -> tuple[torch.Tensor, torch.Tensor]:
+        """_pruned_arm_clearance's second part: the branches `more` evaluated -> (B, K) clearance and sphere."""
+        B, K = fk.R.shape[:2]
         more = more.nonzero().squeeze(-1)
         if more.numel():
-            d_arm[more], s_arm[more] = self._arm_clearance_rows(fk, more)
+            d_arm[more], s_arm[more] = self._arm_clearance_rows(fk, more, d_arm.dtype)
         return d_arm.view(B, K), s_arm.view(B, K)
 
-    def _arm_clearance_rows(self, fk: FkResult, rows: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """arm_clearance of the flattened (B * K) configurations `rows`."""
+    def _arm_clearance_rows(self, fk: FkResult, rows: torch.Tensor, dtype: torch.dtype
+                            ) -> tuple[torch.Tensor, torch.Tensor]:
+        """arm_clearance of the flattened (B * K) configurations `rows`, in `dtype`."""
         F_ = fk.R.shape[2]
-        return self._sphere_clearance(fk.R.reshape(-1, F_, 3, 3)[rows], fk.p.reshape(-1, F_, 3)[rows])
+        d, s = self._sphere_clearance(fk.R.reshape(-1, F_, 3, 3)[rows], fk.p.reshape(-1, F_, 3)[rows])
+        return d.to(dtype), s
 
     def hand_clearance(self, x: torch.Tensor, local: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Smallest clearance over the hand spheres at wrist poses x (B, 4, 4) (B,), and the sphere;
@@ -254,23 +294,38 @@ class ArmConstraints:
         prune_branches: compute the arm's clearance only for branches that can be q*
         (_pruned_arm_clearance; the same g, q* and grad g). None: from PRUNE_MIN_POSES poses
         on, where the skipped clearances outweigh the extra kernel calls (guided sampling in
-        S1, UR5: 40 candidates 4 % slower pruned, 200 even, 1000 15 % faster). Off in the
-        compiled evaluation, whose data-dependent row selection would split the graph.
+        S1, UR5: 40 candidates 4 % slower pruned, 200 even, 1000 15 % faster).
         check=False skips the validation of the inputs (evaluate_compiled does it before).
         laps: a guidance.context.Laps that times the parts "ik", "fk" (with the reach error),
         "clearance" (hand and arm spheres against the scene SDF, the costs) and "gradient".
         branch (B,): evaluate only this branch of each pose's IK set (an index into the set that
         num_ik_solutions leaves), which is then q*: FK, clearance and costs for one configuration
         per pose instead of K (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
+
+        Three parts, which evaluate_compiled compiles separately: the terms of every branch
+        before the arm's clearance (_branch_terms), the arm's clearance (pruned or not), and
+        q*, the value and its gradient (_value_at_argmin).
         """
         if check:
             self._check_inputs(x, q_cur, q_ref, hand_joints)
         if laps is not None:
             laps.restart()
+        if prune_branches is None:
+            prune_branches = x.shape[0] >= PRUNE_MIN_POSES and branch is None
+        terms = self._branch_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, branch, laps)
+        if prune_branches:
+            d_arm, s_arm = self._pruned_arm_clearance(terms.fk, terms.d_hand, functools.partial(_costs, terms, weights))
+        else:
+            d_arm, s_arm = self.arm_clearance(terms.fk)  # (B, K)
+        return self._value_at_argmin(x, weights, terms, d_arm, s_arm, q_cur, gradient, branch, laps)
+
+    def _branch_terms(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions, branch,
+                      laps=None, fusible: bool = False) -> BranchTerms:
+        """The IK set of x and, per branch, FK, f_reach and f_joint; the hand's clearance per pose.
+        fusible (the compiled path): 3x3 products as elementwise sums (KinematicTree.forward), and
+        the frames in float32 with the first part of _pruned_arm_clearance."""
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
-        if prune_branches is None:
-            prune_branches = B >= PRUNE_MIN_POSES and branch is None
         lam_c = weights.lambda_c.to(dtype).expand(B)
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
@@ -280,11 +335,12 @@ class ArmConstraints:
             q = _gather(q, branch)[:, None]
         K = q.shape[1]
         _lap(laps, "ik")
-        fk = arm.fk(q)
+        fk = arm.tree.forward(q, fusible) if fusible else arm.fk(q)
         wf = arm.wrist_frame
         R_fk, p_fk = fk.R[..., wf, :, :], fk.p[..., wf, :]
         e_p = x[:, None, :3, 3] - p_fk  # (B, K, 3)
-        e_r = rotation_log(x[:, None, :3, :3] @ R_fk.transpose(-1, -2))
+        mm = mat_mat if fusible else torch.matmul
+        e_r = rotation_log(mm(x[:, None, :3, :3], R_fk.transpose(-1, -2)))
         lower, upper = arm.lower.to(q), arm.upper.to(q)
         over, under = (q - upper).clamp_min(0.0), (lower - q).clamp_min(0.0)
         w2 = weights.rotation_weight**2
@@ -295,42 +351,46 @@ class ArmConstraints:
             f_joint = 0.5 * (dq * dq).sum(-1)
         else:
             f_joint = torch.zeros(B, K, dtype=dtype)
-        a, kappa = weights.alpha, weights.kappa
-        w_reach, w_colli = a * weights.use_reach, (1.0 - a) * weights.use_collision
         _lap(laps, "fk")
 
-        # Collision: smallest clearance over the hand's spheres (once per pose) and the arm's (per branch).
+        # Collision: the hand's spheres once per pose, the arm's per branch (after this part).
         if self.use_hand_spheres:
             # the hand's FK is the costliest part for small batches: once per evaluation
-            hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype, check=False)
+            hand_local = self.arm.hand.sphere_centres(hand_joints, dtype=dtype, check=False, fusible=fusible)
             d_hand, s_hand = self.hand_clearance(x, hand_local)
         else:
+            hand_local = None
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
-        lam_s = weights.lambda_s * weights.use_joint
+        terms = BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand)
+        if fusible:
+            terms.fk_float = FkResult(fk.R.float(), fk.p.float())
+            terms.first_branch = self._first_branch_clearance(terms.fk_float, d_hand,
+                                                              functools.partial(_costs, terms, weights))
+        return terms
 
-        def costs(d: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-            """f, f_c, f_colli of every branch for clearances d (B, K)."""
-            f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
-            f_c = w_reach * f_reach + w_colli * f_colli
-            return lam_c[:, None] * f_c + lam_s * f_joint, f_c, f_colli
-
-        if prune_branches:
-            d_arm, s_arm = self._pruned_arm_clearance(fk, d_hand, costs)
-        else:
-            d_arm, s_arm = self.arm_clearance(fk)  # (B, K)
+    def _value_at_argmin(self, x, weights: CostWeights, terms: BranchTerms, d_arm, s_arm, q_cur, gradient: bool,
+                         given=None, laps=None) -> ArmValue:
+        """q* = argmin f over the branches with the arm's clearances d_arm (B, K) (sphere s_arm),
+        the terms at q* and, with `gradient`, grad g in closed form."""
+        arm, dtype = self.arm, x.dtype
+        B = x.shape[0]
+        q, fk, e_p, e_r, over, under = terms.q, terms.fk, terms.e_p, terms.e_r, terms.over, terms.under
+        d_hand, s_hand, hand_local, lam_c = terms.d_hand, terms.s_hand, terms.hand_local, terms.lam_c
         d = torch.minimum(d_arm, d_hand[:, None])
-        f, f_c, f_colli = costs(d)
-        given, branch = branch, f.argmin(dim=1)
+        f, f_c, f_colli = _costs(terms, weights, d)
+        branch = f.argmin(dim=1)
+        lower, upper = arm.lower.to(q), arm.upper.to(q)
+        wf = arm.wrist_frame
 
         q_star = _gather(q, branch)
         value = ArmValue(
             q=q_star,
             branch=branch if given is None else given,
             f=_gather(f, branch),
-            f_reach=_gather(f_reach, branch),
+            f_reach=_gather(terms.f_reach, branch),
             f_colli=_gather(f_colli, branch),
-            f_joint=_gather(f_joint, branch),
+            f_joint=_gather(terms.f_joint, branch),
             f_c=_gather(f_c, branch),
             clearance=_gather(d, branch),
             arm_clearance=_gather(d_arm, branch),
@@ -345,6 +405,8 @@ class ArmConstraints:
             return value
 
         # Closed-form gradient at q* (one branch per candidate).
+        a, kappa = weights.alpha, weights.kappa
+        w2 = weights.rotation_weight**2
         fk_star = FkResult(_gather(fk.R, branch), _gather(fk.p, branch))
         axes = arm.tree.joint_axes(fk_star)
         J = arm.tree.point_jacobian(fk_star, wf, fk_star.p[..., wf, :], axes)  # (B, 6, n)
@@ -392,3 +454,35 @@ class ArmConstraints:
         value.grad_twist = value.gradient_with(lam_c)
         _lap(laps, "gradient")
         return value
+
+
+@dataclass
+class BranchTerms:
+    """The terms of f for B poses x K branches of their IK set before the arm's clearance."""
+
+    q: torch.Tensor  # (B, K, n) the IK set
+    fk: FkResult  # batch (B, K)
+    e_p: torch.Tensor  # (B, K, 3) position error of the wrist
+    e_r: torch.Tensor  # (B, K, 3) rotation error (rotation vector)
+    over: torch.Tensor  # (B, K, n) joint-limit excess above
+    under: torch.Tensor  # (B, K, n) and below
+    f_reach: torch.Tensor  # (B, K)
+    f_joint: torch.Tensor  # (B, K)
+    lam_c: torch.Tensor  # (B,)
+    hand_local: torch.Tensor | None  # the hand's sphere centres in the hand frame, (S, 3) or (B, S, 3)
+    d_hand: torch.Tensor  # (B,) the hand's smallest clearance (+inf without hand spheres)
+    s_hand: torch.Tensor  # (B,) the hand sphere attaining it
+    # the compiled path: fk in float32 (the clearance kernel's dtype), _first_branch_clearance's result
+    fk_float: FkResult | None = None
+    first_branch: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None
+
+
+def _costs(terms: BranchTerms, weights: CostWeights, d: torch.Tensor
+           ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """f, f_c, f_colli of every branch for clearances d (B, K)."""
+    a, kappa = weights.alpha, weights.kappa
+    w_reach, w_colli = a * weights.use_reach, (1.0 - a) * weights.use_collision
+    lam_s = weights.lambda_s * weights.use_joint
+    f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
+    f_c = w_reach * terms.f_reach + w_colli * f_colli
+    return terms.lam_c[:, None] * f_c + lam_s * terms.f_joint, f_c, f_colli

@@ -34,10 +34,11 @@ class HandModel:
     def dof(self) -> int:
         return self.tree.dof
 
-    def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64, check: bool = True
-                       ) -> torch.Tensor:
+    def sphere_centres(self, q_hand: torch.Tensor | None = None, dtype=torch.float64, check: bool = True,
+                       fusible: bool = False) -> torch.Tensor:
         """Sphere centres in the hand base frame: (..., S, 3) for q_hand (..., dof); open pose if None.
-        check=False skips the validation of q_hand for callers that have just done it.
+        check=False skips the validation of q_hand for callers that have just done it. fusible:
+        3x3 products as elementwise sums, for callers inside a compiled graph (KinematicTree.forward).
 
         Batches go through torch.compile (FK and the centres as one function): guidance calls
         this at every step for every candidate, where the eager FK's per-operation overhead
@@ -50,9 +51,9 @@ class HandModel:
         q_hand = q_hand.to(dtype)
         if check:
             check_joints(q_hand, self.dof, "hand joints")
-        if q_hand.dim() == 1:
-            return self._centres(q_hand)
+        if q_hand.dim() == 1 or fusible:
+            return self._centres(q_hand, fusible)
         return self._compiled_centres(q_hand)
 
-    def _centres(self, q_hand: torch.Tensor) -> torch.Tensor:
-        return self.spheres.world_centres(self.tree.forward(q_hand))
+    def _centres(self, q_hand: torch.Tensor, fusible: bool = False) -> torch.Tensor:
+        return self.spheres.world_centres(self.tree.forward(q_hand, fusible), fusible)

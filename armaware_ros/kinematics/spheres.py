@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 import yaml
 
-from armaware_ros.kinematics.tree import FkResult
+from armaware_ros.kinematics.tree import FkResult, rotate
 
 
 @dataclass
@@ -28,11 +28,11 @@ class SphereModel:
     def __len__(self) -> int:
         return int(self.radius.shape[0])
 
-    def world_centres(self, fk: FkResult) -> torch.Tensor:
-        """(..., S, 3) sphere centres in the tree's root frame."""
+    def world_centres(self, fk: FkResult, fusible: bool = False) -> torch.Tensor:
+        """(..., S, 3) sphere centres in the tree's root frame (fusible: see KinematicTree.forward)."""
         R = fk.R[..., self.frame, :, :]
         p = fk.p[..., self.frame, :]
-        return (R @ self.centre.to(R).unsqueeze(-1)).squeeze(-1) + p
+        return rotate(R, self.centre.to(R), fusible) + p
 
 
 def read_sphere_yaml(path: Path) -> dict[str, list[list[float]]]:

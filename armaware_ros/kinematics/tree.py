@@ -36,14 +36,14 @@ class FkResult:
         return T
 
 
-def _mat_mat(A: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
+def mat_mat(A: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
     """A @ B for (..., 3, 3) as a broadcast product and sum: torch.compile fuses it with its
     neighbours, where a matmul is a separate library call (about 20 us each on this CPU)."""
     return (A.unsqueeze(-1) * B.unsqueeze(-3)).sum(-2)
 
 
 def rotate(A: torch.Tensor, v: torch.Tensor, fusible: bool = False) -> torch.Tensor:
-    """A @ v for matrices (..., 3, 3) and vectors (..., 3); fusible: as an elementwise sum (see _mat_mat)."""
+    """A @ v for matrices (..., 3, 3) and vectors (..., 3); fusible: as an elementwise sum (see mat_mat)."""
     if fusible:
         return (A * v.unsqueeze(-2)).sum(-1)
     return (A @ v.unsqueeze(-1)).squeeze(-1)
@@ -115,7 +115,8 @@ class KinematicTree:
         for dtype in (torch.float32, torch.float64):
             self._constants(dtype, torch.device("cpu"))
         self._compiled = CompiledFunction(functools.partial(self.forward, fusible=True), "the forward kinematics")
-        self._prismatic_joints: torch.Tensor | None = None  # (dof,) bool, built on first use
+        # (dof,) bool; built here, not on first use, for the same reason as the constants above
+        self._prismatic_joints = torch.tensor([self._prismatic[f] for f in self.joint_frame], dtype=torch.bool)
 
     @property
     def dof(self) -> int:
@@ -145,7 +146,7 @@ class KinematicTree:
             raise ValueError(f"expected {self.dof} joint values, got shape {tuple(q.shape)}")
         oR, ot, axis, K, K2, _ = self._constants(q.dtype, q.device)
         batch = q.shape[:-1]
-        mm = _mat_mat if fusible else torch.matmul
+        mm = mat_mat if fusible else torch.matmul
         eye = torch.eye(3, dtype=q.dtype, device=q.device).expand(*batch, 3, 3)
         Rs, ps = [eye], [torch.zeros(*batch, 3, dtype=q.dtype, device=q.device)]
         for f in range(1, len(self.frame_names)):
@@ -196,8 +197,6 @@ class KinematicTree:
         _, _, _, _, _, ancestors = self._constants(fk.R.dtype, fk.R.device)
         z, o = self.joint_axes(fk) if axes is None else axes
         mask = ancestors[frame].to(fk.R.dtype)  # (..., dof)
-        if self._prismatic_joints is None:
-            self._prismatic_joints = torch.tensor([self._prismatic[f] for f in self.joint_frame])
         prismatic = self._prismatic_joints.to(fk.R.device)
         lin = torch.where(prismatic[:, None], z, torch.linalg.cross(z, point.unsqueeze(-2) - o))
         ang = torch.where(prismatic[:, None], torch.zeros_like(z), z)
