@@ -112,6 +112,21 @@ def test_guided_denoising_steps():
     assert not any(o.replace(guided_steps=9, unguided_final_steps=10).guides_step(i) for i in range(10))
 
 
+def test_guided_sampling_that_guides_no_step_warns_once(corridor_sampler, caplog):
+    """The UR5's unguided final step with one denoising step (grasp_server ddim_steps:=1) leaves
+    the loop unguided: the sampler says so, once per setting, and still samples."""
+    cloud = box_cloud((0.6, 0.0, 0.05), seed=0)
+    with caplog.at_level("WARNING", logger="armaware_ros.guidance.guided_sampler"):
+        for _ in range(2):
+            res = corridor_sampler.sample(cloud, num_candidates=4, seed=0,
+                                          options={"num_inference_steps": 1, "unguided_final_steps": 1})
+        corridor_sampler.sample(cloud, num_candidates=4, seed=0, options={"num_inference_steps": 2,
+                                                                          "unguided_final_steps": 1})
+    warned = [r.getMessage() for r in caplog.records if "guides none of its denoising steps" in r.getMessage()]
+    assert len(warned) == 1 and "num_inference_steps=1" in warned[0], warned
+    assert res.wrist_poses.shape == (4, 4, 4)
+
+
 def test_closed_form_gradient_matches_finite_differences(ur5):
     """Collision + joint terms at reachable poses, tiny damping: grad g equals dg/dxi."""
     scene = load_scene("s1_corridor")

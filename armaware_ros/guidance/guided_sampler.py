@@ -33,6 +33,7 @@ The denoising loop itself (Algorithm 1 and its options) is armaware_ros.guidance
 from __future__ import annotations
 
 import functools
+import logging
 import time
 from pathlib import Path
 
@@ -50,6 +51,8 @@ from armaware_ros.model.grasp_model import GraspModel
 from armaware_ros.model.sampler import GraspSampler
 from armaware_ros.scene.scene import Scene
 from armaware_ros.scene.scene_file import load_scene
+
+log = logging.getLogger(__name__)
 
 METHODS = ("guided", "rs", "pd", "psr")
 ALIASES = {"rejection": "rs", "projected": "pd", "refine": "psr"}
@@ -126,6 +129,7 @@ class ArmAwareSampler:
         x_T = ctx.sampler.initial_noise(num_candidates, seed)
         after_fit = None
         if method == "guided":
+            _warn_if_no_step_is_guided(opts)
             x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history)
             if opts.guidance_after_fit and guidance_enabled(opts):
                 after_fit = functools.partial(guidance_after_fit, ctx)
@@ -136,6 +140,22 @@ class ArmAwareSampler:
         else:
             x0, hist = refine_after_sampling(ctx, x_T, record=record_history)
         return ctx.finish(method, x0, seed, hist, collides=collides, after_fit=after_fit)
+
+
+_warned_unguided: set[tuple] = set()
+
+
+def _warn_if_no_step_is_guided(opts: SamplerOptions) -> None:
+    """Once per combination: guided sampling whose denoising loop guides no step (e.g. the UR5's
+    unguided final step with ddim_steps 1) is guided only after the fit, if at all."""
+    if not guidance_enabled(opts) or any(opts.guides_step(i) for i in range(opts.num_inference_steps)):
+        return
+    key = (opts.num_inference_steps, opts.guided_steps, opts.unguided_final_steps)
+    if key not in _warned_unguided:
+        _warned_unguided.add(key)
+        log.warning("guided sampling with num_inference_steps=%d, guided_steps=%s, unguided_final_steps=%d "
+                    "guides none of its denoising steps (only the %d guidance steps after the fit remain)",
+                    *key, opts.guidance_after_fit)
 
 
 def _options(options, base: SamplerOptions | None = None, arm: str | None = None) -> SamplerOptions:
