@@ -92,15 +92,22 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     poses v (B, 9), with the fitted hand joints held and lambda_c from lambda_c_init with the dual
     update, for the candidates the sphere / IK model calls infeasible, each until it is feasible:
     the guidance repairs what the scene-blind fit broke and leaves the other fitted grasps, whose
-    contact with the object the steps would loosen, where they are. Returns the moved v."""
+    contact with the object the steps would loosen, where they are. Returns the moved v.
+
+    A candidate found feasible is not moved again, so each step evaluates only the candidates
+    still infeasible at the previous one (the evaluation is per candidate)."""
     o = ctx.options
+    v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
+    rows = torch.arange(v.shape[0])
     for _ in range(o.guidance_after_fit):
-        value = ctx.evaluate(v, lam, gradient=True, hand_joints=hand_joints)
+        value = ctx.evaluate(v[rows], lam[rows], gradient=True, hand_joints=hand_joints[rows])
         active = ~ctx.feasible(value)
         if not active.any():
             break
-        lam = torch.where(active, lam + o.eta_lambda * value.f_c, lam)
-        step = ctx.pose_step(value.gradient_with(lam), v).to(v.dtype)
-        v = v + torch.where(active[:, None], step, torch.zeros_like(step))
+        lam_rows = torch.where(active, lam[rows] + o.eta_lambda * value.f_c, lam[rows])
+        step = ctx.pose_step(value.gradient_with(lam_rows)[active], v[rows[active]]).to(v.dtype)
+        lam[rows] = lam_rows
+        rows = rows[active]
+        v[rows] = v[rows] + step
     return v
