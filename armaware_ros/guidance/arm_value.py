@@ -139,8 +139,9 @@ class ArmConstraints:
         (SamplerOptions.compile_constraints). Below PRUNE_MIN_POSES poses (the service's tens)
         one graph per combination of options, 2-3x faster than eager. From PRUNE_MIN_POSES on,
         where eager skips the clearance of branches that cannot be q* (which a graph cannot
-        do: the rows are data-dependent), two graphs around that pruned clearance: the
-        branch terms (IK, FK, reach, joint, the hand's clearance) and q* with the gradient.
+        do: the rows are data-dependent), two graphs around the eager rest of that pruning:
+        the branch terms (IK, FK, reach, joint, the hand's clearance, the arm's clearance of
+        each pose's most promising branch) and q* with the gradient.
         Compiling takes 30-90 s on this CPU, and once more for the first new batch size,
         after which the batch dimension is symbolic.
         Calls are serialized: dynamo's compilation is not thread-safe, and a library caller may
@@ -158,7 +159,8 @@ class ArmConstraints:
 
     def _pruned_compiled(self, x: torch.Tensor, weights: CostWeights, q_cur=None, q_ref=None, hand_joints=None,
                          num_ik_solutions=None, gradient: bool = True, branch=None) -> ArmValue:
-        """evaluate_compiled's path for large batches: compiled terms, eager pruning, compiled value."""
+        """evaluate_compiled's path for large batches: compiled terms, the eager rest of the
+        pruning, compiled value (`branch` is always None here: evaluate_compiled routes it)."""
         terms = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, None, fusible=True)
         d_arm, s_arm = self._remaining_clearance(terms.fk_float, *terms.first_branch)
         return self._compiled_value(x, weights, terms, d_arm, s_arm, q_cur, gradient)
@@ -302,9 +304,9 @@ class ArmConstraints:
         num_ik_solutions leaves), which is then q*: FK, clearance and costs for one configuration
         per pose instead of K (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
 
-        Three parts, which evaluate_compiled compiles separately: the terms of every branch
-        before the arm's clearance (_branch_terms), the arm's clearance (pruned or not), and
-        q*, the value and its gradient (_value_at_argmin).
+        Three parts: the terms of every branch before the arm's clearance (_branch_terms), the
+        arm's clearance (pruned or not), and q*, the value and its gradient (_value_at_argmin);
+        evaluate_compiled compiles the first and the last for large batches.
         """
         if check:
             self._check_inputs(x, q_cur, q_ref, hand_joints)

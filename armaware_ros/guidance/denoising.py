@@ -95,7 +95,11 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     contact with the object the steps would loosen, where they are. Returns the moved v.
 
     A candidate found feasible is not moved again, so each step evaluates only the candidates
-    still infeasible at the previous one (the evaluation is per candidate)."""
+    still infeasible at the previous one (the evaluation is per candidate; a feasible one
+    evaluated again stays where it is). Not down to a single candidate, and not at all with
+    compile_constraints: a new batch size can cost a compilation there, and a batch of one
+    always does for the compiled helpers of the eager evaluation too (dynamo specializes size
+    one), seconds in the middle of a request."""
     o = ctx.options
     v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
@@ -106,8 +110,9 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
         if not active.any():
             break
         lam_rows = torch.where(active, lam[rows] + o.eta_lambda * value.f_c, lam[rows])
-        step = ctx.pose_step(value.gradient_with(lam_rows)[active], v[rows[active]]).to(v.dtype)
+        step = ctx.pose_step(value.gradient_with(lam_rows), v[rows]).to(v.dtype)
         lam[rows] = lam_rows
-        rows = rows[active]
-        v[rows] = v[rows] + step
+        v[rows] = v[rows] + torch.where(active[:, None], step, torch.zeros_like(step))
+        if not o.compile_constraints and int(active.sum()) > 1:
+            rows = rows[active]
     return v
