@@ -52,7 +52,7 @@ hand_spheres: true             # the hand's spheres (at x, with predicted joints
 # torch.compile the constraint evaluation (IK set, FK, clearance, costs, gradient). Tens of poses
 # (the service): one graph, 2-3x faster, where the ~600 eager kernels' fixed cost dominates. From
 # 256 poses on: two graphs around the eager part of the branch pruning (seventeenth session);
-# 1000 candidates paired (bench/throughput_pair.py): UR5 617 -> 862, Panda 514 -> 800 grasps/s, the
+# 1000 candidates paired (bench/throughput_pair.py): UR5 618 -> 860, Panda 428 -> 699 grasps/s, the
 # same feasible counts. The same samples to float rounding. Compiles 30-90 s per variant on first
 # use in a process (with / without q_cur, with / without gradient) and once more at the first new
 # batch size, so it is off by default (grasp_server parameter compile_constraints).
