@@ -128,8 +128,8 @@ class ArmConstraints:
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
         self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
-        self._compiled_terms = CompiledFunction(self._branch_terms, "the constraint evaluation's branch terms",
-                                                dynamic=None)
+        self._compiled_terms = CompiledFunction(self._terms_and_first_branch,
+                                                "the constraint evaluation's branch terms", dynamic=None)
         self._compiled_value = CompiledFunction(self._value_at_argmin, "the constraint evaluation's value",
                                                 dynamic=None)
         self._compiled_lock = threading.Lock()
@@ -161,8 +161,8 @@ class ArmConstraints:
                          num_ik_solutions=None, gradient: bool = True, branch=None) -> ArmValue:
         """evaluate_compiled's path for large batches: compiled terms, the eager rest of the
         pruning, compiled value (`branch` is always None here: evaluate_compiled routes it)."""
-        terms = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, None, fusible=True)
-        d_arm, s_arm = self._remaining_clearance(terms.fk_float, *terms.first_branch)
+        terms, fk32, first_branch = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions)
+        d_arm, s_arm = self._remaining_clearance(fk32, *first_branch)
         return self._compiled_value(x, weights, terms, d_arm, s_arm, q_cur, gradient)
 
     def _check_inputs(self, x, q_cur, q_ref, hand_joints, compiled: bool = False) -> None:
@@ -324,8 +324,7 @@ class ArmConstraints:
     def _branch_terms(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions, branch,
                       laps=None, fusible: bool = False) -> BranchTerms:
         """The IK set of x and, per branch, FK, f_reach and f_joint; the hand's clearance per pose.
-        fusible (the compiled path): 3x3 products as elementwise sums (KinematicTree.forward), and
-        the frames in float32 with the first part of _pruned_arm_clearance."""
+        fusible (the compiled path): 3x3 products as elementwise sums (KinematicTree.forward)."""
         arm, dtype = self.arm, x.dtype
         B = x.shape[0]
         lam_c = weights.lambda_c.to(dtype).expand(B)
@@ -364,12 +363,15 @@ class ArmConstraints:
             hand_local = None
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
-        terms = BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand)
-        if fusible:
-            terms.fk_float = FkResult(fk.R.float(), fk.p.float())
-            terms.first_branch = self._first_branch_clearance(terms.fk_float, d_hand,
-                                                              functools.partial(_costs, terms, weights))
-        return terms
+        return BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand)
+
+    def _terms_and_first_branch(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions
+                                ) -> tuple[BranchTerms, FkResult, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+        """The compiled path's first graph: _branch_terms in the fusible form, the frames in float32
+        (the clearance kernel's dtype) and _first_branch_clearance of them."""
+        terms = self._branch_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, None, fusible=True)
+        fk32 = FkResult(terms.fk.R.float(), terms.fk.p.float())
+        return terms, fk32, self._first_branch_clearance(fk32, terms.d_hand, functools.partial(_costs, terms, weights))
 
     def _value_at_argmin(self, x, weights: CostWeights, terms: BranchTerms, d_arm, s_arm, q_cur, gradient: bool,
                          given=None, laps=None) -> ArmValue:
@@ -474,9 +476,6 @@ class BranchTerms:
     hand_local: torch.Tensor | None  # the hand's sphere centres in the hand frame, (S, 3) or (B, S, 3)
     d_hand: torch.Tensor  # (B,) the hand's smallest clearance (+inf without hand spheres)
     s_hand: torch.Tensor  # (B,) the hand sphere attaining it
-    # the compiled path: fk in float32 (the clearance kernel's dtype), _first_branch_clearance's result
-    fk_float: FkResult | None = None
-    first_branch: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None
 
 
 def _costs(terms: BranchTerms, weights: CostWeights, d: torch.Tensor
