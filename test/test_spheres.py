@@ -8,7 +8,7 @@ import yaml
 
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.kinematics.sphere_fit import fit_link, link_mesh, main
-from armaware_ros.kinematics.spheres import read_sphere_yaml
+from armaware_ros.kinematics.spheres import SphereModel, read_sphere_yaml
 from armaware_ros.kinematics.urdf import load_urdf
 
 
@@ -46,6 +46,21 @@ def test_sphere_model_moves_with_the_arm():
     fk = arm.fk(q)
     dist = (centres - fk.p[:, arm.spheres.frame]).norm(dim=-1)
     assert torch.allclose(dist, arm.spheres.centre.norm(dim=-1).expand(4, -1), atol=1e-12)
+
+
+def test_world_centres_keep_the_sphere_order_when_a_frame_s_spheres_are_not_consecutive():
+    # world_centres transforms runs of consecutive spheres per frame; a model that interleaves
+    # frames must still give every sphere its own frame's transform, in the model's order
+    hand = load_arm("ur5").hand
+    sp = hand.spheres
+    order = torch.randperm(len(sp), generator=torch.Generator().manual_seed(0))
+    shuffled = SphereModel(sp.frame[order], sp.centre[order], sp.radius[order], [sp.link_names[i] for i in order])
+    q = hand.open_pose + 0.2 * torch.randn(3, hand.dof, dtype=torch.float64)
+    fk = hand.tree.forward(q)
+    expected = (fk.R[:, sp.frame] @ sp.centre.unsqueeze(-1)).squeeze(-1) + fk.p[:, sp.frame]
+    assert torch.equal(sp.world_centres(fk), expected)
+    assert torch.equal(shuffled.world_centres(fk), expected[:, order])
+    assert len(shuffled._runs) > len(sp._runs) == len(set(sp.frame.tolist()))
 
 
 def test_fit_covers_a_box_with_bounded_bulge_and_few_spheres():

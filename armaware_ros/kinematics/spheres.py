@@ -28,11 +28,21 @@ class SphereModel:
     def __len__(self) -> int:
         return int(self.radius.shape[0])
 
+    def __post_init__(self):
+        # Runs of consecutive spheres on one frame (a sphere file lists each link's spheres
+        # together): world_centres transforms each run by its frame's slice of the FK instead
+        # of gathering a frame per sphere, the same numbers at half the time (the Allegro's 96
+        # spheres on 21 frames for 1000 hands, compiled: 2.1 -> 1.0 ms; one-off, docs/constraints.md).
+        frame = self.frame.tolist()
+        starts = [i for i in range(len(frame)) if i == 0 or frame[i] != frame[i - 1]]
+        self._runs = [(frame[a], a, b) for a, b in zip(starts, starts[1:] + [len(frame)])]
+
     def world_centres(self, fk: FkResult, fusible: bool = False) -> torch.Tensor:
         """(..., S, 3) sphere centres in the tree's root frame (fusible: see KinematicTree.forward)."""
-        R = fk.R[..., self.frame, :, :]
-        p = fk.p[..., self.frame, :]
-        return rotate(R, self.centre.to(R), fusible) + p
+        centre = self.centre.to(fk.R)
+        parts = [rotate(fk.R[..., f, None, :, :], centre[a:b], fusible) + fk.p[..., f, None, :]
+                 for f, a, b in self._runs]
+        return torch.cat(parts, dim=-2) if parts else fk.p[..., :0, :]
 
 
 def read_sphere_yaml(path: Path) -> dict[str, list[list[float]]]:
