@@ -35,7 +35,7 @@ class SphereModel:
         # spheres on 21 frames for 1000 hands, compiled: 2.1 -> 1.0 ms; one-off, docs/constraints.md).
         frame = self.frame.tolist()
         starts = [i for i in range(len(frame)) if i == 0 or frame[i] != frame[i - 1]]
-        self._runs = [(frame[a], a, b) for a, b in zip(starts, starts[1:] + [len(frame)])]
+        self._runs = [(frame[a], a, b) for a, b in zip(starts, starts[1:] + [len(frame)], strict=True)]
 
     def world_centres(self, fk: FkResult, fusible: bool = False) -> torch.Tensor:
         """(..., S, 3) sphere centres in the tree's root frame (fusible: see KinematicTree.forward)."""
