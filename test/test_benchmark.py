@@ -64,7 +64,7 @@ def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_pat
 
     out = tmp_path / "throughput.json"
     threads = str(torch.get_num_threads())  # main sets torch's thread count for the whole process
-    assert throughput.main(["--arms", "ur5", "--scene", "s1", "--candidates", "8", "--steps", "2", "--repeats", "1",
+    assert throughput.main(["--arms", "ur5", "--scene", "s1", "--candidates", "8", "--steps", "2", "--repeats", "2",
                             "--threads", threads, "--synthetic-model", "--guided", "guided[guidance_iterations=1]",
                             "--out", str(out)]) == 0
     report = json.loads(out.read_text())
@@ -72,6 +72,13 @@ def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_pat
     ur5 = report["ur5"]
     assert ur5["grasps_per_s"] > 0 and ur5["rs_grasps_per_s"] > 0
     assert ur5["ms_per_successful_grasp"] is None and "gsr_source" not in ur5
+    # the time per feasible grasp is over the mean feasible count of the timed runs (one seed each)
+    for method in ("guided", "rs"):
+        counts = ur5[method]["feasible_per_run"]
+        assert len(counts) == 2 and ur5[method]["feasible"] == sum(counts) / 2
+    guided = ur5["guided"]
+    if guided["feasible"]:
+        assert ur5["ms_per_feasible_grasp"] == pytest.approx(1000 * guided["seconds"] / guided["feasible"])
     with pytest.raises(SystemExit):
         throughput.main(["--guided", "rs[kappa=5]", "--out", str(out)])
 

@@ -70,11 +70,15 @@ def request(arm: str, scene: str, model, steps: int, seed: int):
 def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: int, seed: int,
             guided_options: dict | None = None, warmup: int = 1) -> dict:
     """Best of `repeats` timed runs per method, after `warmup` untimed ones (lazy set-up, and with
-    compile_constraints the compilation, which would otherwise land in the timed runs)."""
+    compile_constraints the compilation, which would otherwise land in the timed runs).
+
+    Each run has its own seed, and how many of its candidates are feasible varies with it (RS
+    in S1, Panda: 10 to 30 of 1000), so the time per feasible grasp is the best time over the
+    mean feasible count of all timed runs, not over the count of whichever run was fastest."""
     sampler, cloud, q_cur = request(arm, scene, model, steps, seed)
     out = {}
     for method in ("guided", "rs"):
-        best, res = None, None
+        best, res, counts = None, None, []
         options = guided_options if method == "guided" and guided_options else None
         for _ in range(warmup):
             sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed, method=method, options=options)
@@ -83,13 +87,15 @@ def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: i
             res_r = sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=seed + r, method=method,
                                    options=options)
             dt = time.perf_counter() - start
+            counts.append(int(res_r.feasible.sum()))
             if best is None or dt < best:
                 best, res = dt, res_r
-        feasible = int(res.feasible.sum())
+        feasible = sum(counts) / len(counts)
         out[method] = {
             "seconds": best,
             "grasps_per_s": candidates / best,
             "feasible": feasible,
+            "feasible_per_run": counts,
             "ms_per_feasible_grasp": 1000.0 * best / feasible if feasible else None,
             "breakdown_s": {k: round(v, 4) for k, v in sorted(res.timings.items())},
         }
