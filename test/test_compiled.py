@@ -4,7 +4,7 @@ import logging
 
 import torch
 
-from armaware_ros.compiled import CompiledFunction
+from armaware_ros.compiled import SHORT_VECTORS, CompiledFunction
 
 
 def test_compiled_function_gives_the_function_value():
@@ -14,8 +14,23 @@ def test_compiled_function_gives_the_function_value():
     assert f.compiled and not f.failed
 
 
+def test_inductor_options_reach_the_compiler_and_keep_the_value(monkeypatch):
+    seen = []
+    real_compile = torch.compile
+
+    def recording_compile(fn, dynamic=None, options=None):
+        seen.append(options)
+        return real_compile(fn, dynamic=dynamic, options=options)
+
+    monkeypatch.setattr(torch, "compile", recording_compile)
+    f = CompiledFunction(lambda x: torch.atan2(x, 1.0 + x * x) * 3.0, "a test function", options=SHORT_VECTORS)
+    x = torch.linspace(-1.0, 1.0, 37, dtype=torch.float64)
+    assert torch.allclose(f(x), torch.atan2(x, 1.0 + x * x) * 3.0, atol=1e-12)
+    assert f.compiled and seen == [SHORT_VECTORS]
+
+
 def test_failed_compilation_warns_once_and_calls_the_eager_function(monkeypatch, caplog):
-    def failing_compile(fn, dynamic=None):
+    def failing_compile(fn, dynamic=None, options=None):
         def run(*args, **kwargs):
             raise RuntimeError("no C++ compiler")
         return run

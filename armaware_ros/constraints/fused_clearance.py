@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import torch
 
-from armaware_ros.compiled import CompiledFunction
+from armaware_ros.compiled import SHORT_VECTORS, CompiledFunction
 from armaware_ros.constraints.robot_spheres import RobotSpheres
 from armaware_ros.kinematics.tree import FkResult
 from armaware_ros.scene.packed_primitives import PackedPrimitives, min_distance, pack
@@ -52,7 +52,8 @@ def chunked_sphere_clearance(R, p, frame, local, radius, *obstacles):
 
 
 # One compilation per process, shared by every kernel instance; uncompiled it is exact too.
-_compiled_clearance = CompiledFunction(sphere_clearance, "the clearance kernel", eager=chunked_sphere_clearance)
+_compiled_clearance = CompiledFunction(sphere_clearance, "the clearance kernel", eager=chunked_sphere_clearance,
+                                       options=SHORT_VECTORS)
 
 
 def capped(d: torch.Tensor, sphere: torch.Tensor, cap: float) -> tuple[torch.Tensor, torch.Tensor]:

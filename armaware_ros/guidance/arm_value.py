@@ -37,7 +37,7 @@ import torch
 import torch.nn.functional as F
 from pytorch_kinematics import transforms as pkt
 
-from armaware_ros.compiled import CompiledFunction
+from armaware_ros.compiled import SHORT_VECTORS, CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
@@ -129,7 +129,8 @@ class ArmConstraints:
             self._hand_radius = arm.hand.spheres.radius
         self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
         self._compiled_terms = CompiledFunction(self._terms_and_first_branch,
-                                                "the constraint evaluation's branch terms", dynamic=None)
+                                                "the constraint evaluation's branch terms", dynamic=None,
+                                                options=SHORT_VECTORS)
         self._compiled_value = CompiledFunction(self._value_at_argmin, "the constraint evaluation's value",
                                                 dynamic=None)
         self._compiled_lock = threading.Lock()
