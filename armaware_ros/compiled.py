@@ -14,7 +14,9 @@ log = logging.getLogger(__name__)
 # 256-bit vectors, paired in one process on this AVX-512 CPU (1000 candidates, compile_constraints):
 # the terms graph UR5 1018 -> 1122 grasps/s, the clearance kernel as well 1112 -> 1145 (4 of 4
 # rounds; its loops run along the spheres, so why it gains is not established); both together
-# Panda 735 -> 793 (docs/constraints.md). The same numbers: the eager samples stay bit for bit.
+# Panda 735 -> 793; the service's whole graph (40 candidates, 5 steps, one iteration) 46 -> 42 ms
+# per sampling, median of 20 (docs/constraints.md). The eager samples stay bit for bit (the kernel is
+# shared with them); the compiled ones kept their feasible counts in every round.
 # Without AVX2 inductor falls back to scalar code.
 SHORT_VECTORS = {"cpp.simdlen": 256}
 

@@ -52,10 +52,11 @@ hand_spheres: true             # the hand's spheres (at x, with predicted joints
 # torch.compile the constraint evaluation (IK set, FK, clearance, costs, gradient). Tens of poses
 # (the service): one graph, 2-3x faster, where the ~600 eager kernels' fixed cost dominates. From
 # 256 poses on: two graphs around the eager part of the branch pruning (seventeenth session);
-# 1000 candidates paired (bench/throughput_pair.py): UR5 618 -> 860, Panda 428 -> 699 grasps/s, the
-# same feasible counts. The same samples to float rounding. Compiles 30-90 s per variant on first
-# use in a process (with / without q_cur, with / without gradient) and once more at the first new
-# batch size, so it is off by default (grasp_server parameter compile_constraints).
+# 1000 candidates paired (bench/throughput_pair.py, eighteenth session): UR5 702 -> 1102, Panda
+# 529 -> 845 grasps/s, the same feasible counts. The same samples to float rounding. Compiles
+# 30-90 s per variant on first use in a process (with / without q_cur, with / without gradient)
+# and once more at the first new batch size, so it is off by default (grasp_server parameter
+# compile_constraints).
 compile_constraints: false
 # Fit every finished grasp to the observed cloud before it is judged (armaware_ros.model.cloud_fit,
 # the same for every method): back the hand off until clear, close the fingers to first contact.

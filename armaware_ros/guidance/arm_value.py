@@ -127,7 +127,8 @@ class ArmConstraints:
         self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
-        self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None)
+        self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None,
+                                                   options=SHORT_VECTORS)
         self._compiled_terms = CompiledFunction(self._terms_and_first_branch,
                                                 "the constraint evaluation's branch terms", dynamic=None,
                                                 options=SHORT_VECTORS)
