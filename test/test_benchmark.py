@@ -76,9 +76,12 @@ def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_pat
     for method in ("guided", "rs"):
         counts = ur5[method]["feasible_per_run"]
         assert len(counts) == 2 and ur5[method]["feasible"] == sum(counts) / 2
-    guided = ur5["guided"]
-    if guided["feasible"]:
-        assert ur5["ms_per_feasible_grasp"] == pytest.approx(1000 * guided["seconds"] / guided["feasible"])
+    for key, method in (("ms_per_feasible_grasp", "guided"), ("rs_ms_per_feasible_grasp", "rs")):
+        m = ur5[method]
+        if m["feasible"]:
+            assert ur5[key] == pytest.approx(1000 * m["seconds"] / m["feasible"])
+        else:
+            assert ur5[key] is None
     with pytest.raises(SystemExit):
         throughput.main(["--guided", "rs[kappa=5]", "--out", str(out)])
 

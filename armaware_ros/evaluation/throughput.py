@@ -4,10 +4,10 @@
 
 1000 candidates, T_N = 10, all constraints on, one cloud in the scene, best of --repeats
 runs after --warmup untimed ones, on --threads torch threads (default 2: both cores of the
-target CPU, one sampling at a time). ms per feasible grasp = time / (number of candidates the sphere / IK model calls
-feasible); ms per successful grasp divides that by GSR taken from the arm's benchmark JSON
-of the same scene (docs/results/bench_<arm>_<scene>.json) when it exists. Writes
-docs/results/throughput.json.
+target CPU, one sampling at a time). ms per feasible grasp = best time / (number of
+candidates the sphere / IK model calls feasible, averaged over the timed runs); ms per
+successful grasp divides that by GSR taken from the arm's benchmark JSON of the same scene
+(docs/results/bench_<arm>_<scene>.json) when it exists. Writes docs/results/throughput.json.
 
     python -m armaware_ros.evaluation.throughput --guided 'guided[guidance_iterations=1]' \
         --out docs/results/throughput_1_iteration.json

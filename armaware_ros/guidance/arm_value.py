@@ -132,6 +132,7 @@ class ArmConstraints:
         self._compiled_terms = CompiledFunction(self._terms_and_first_branch,
                                                 "the constraint evaluation's branch terms", dynamic=None,
                                                 options=SHORT_VECTORS)
+        # the q* graph stays at inductor's default width: 256-bit vectors gave it nothing (docs/constraints.md)
         self._compiled_value = CompiledFunction(self._value_at_argmin, "the constraint evaluation's value",
                                                 dynamic=None)
         self._compiled_lock = threading.Lock()
