@@ -167,3 +167,22 @@ def test_a_mesh_obstacle_is_served_by_the_sphere_verdict_and_refused_by_the_mesh
     assert not (ranked.feasible & ranked.self_collision).any()
     with pytest.raises(ValueError, match="mesh obstacles.*collision_check 'spheres'"):
         pipe.generate(request, collision_check="meshes")
+
+
+def test_obstacle_penetrations_name_the_parts_where_the_verdict_hits():
+    arm, scene = load_arm("ur5"), load_scene("s1_corridor")
+    rng = np.random.default_rng(4)
+    q = arm.home.numpy() + rng.normal(0.0, 0.8, (60, 6))
+    hands = rng.uniform(0.0, 0.5, (60, 16))
+    check = RobotCollisionCheck(arm, scene)
+    hits_obstacle, _ = check.verdicts(q, hands)
+    where = check.obstacle_penetrations(q, hands)
+    assert [bool(w) for w in where] == hits_obstacle.tolist()
+    ids = {o.id for o in scene.obstacles}
+    bodies = {check.world.model.body(i).name for i in range(check.world.model.nbody)}
+    for w in where:
+        for (body, obstacle), depth in w.items():
+            assert body in bodies and obstacle in ids and depth > 0.0
+    # a tolerance deeper than every contact leaves nothing
+    deepest = max(d for w in where for d in w.values())
+    assert not any(RobotCollisionCheck(arm, scene, obstacle_tolerance=deepest + 1e-6).obstacle_penetrations(q, hands))

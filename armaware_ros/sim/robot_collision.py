@@ -47,10 +47,8 @@ class RobotCollisionCheck:
     def _self_pairs(self) -> set[tuple[str, str]]:
         return {(a, b) for a, b, dist in self.world.self_contacts() if dist < -self.self_tolerance}
 
-    def verdicts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        """(B, n) arm configurations with (B, h) hand joints (None: the open hand) -> whether the
-        robot penetrates an obstacle (B,) and whether it collides with itself (B,)."""
+    def _configurations(self, arm_joints, hand_joints) -> tuple[np.ndarray, list | np.ndarray]:
+        """(B, n) arm joints and (B, h) hand joints or None, checked -> float64 arrays (None per row: open hand)."""
         arm_joints = np.asarray(arm_joints, dtype=np.float64)
         dof = len(self.world.arm.joint_names)
         if arm_joints.ndim != 2 or arm_joints.shape[1] != dof:
@@ -58,11 +56,34 @@ class RobotCollisionCheck:
         hands = [None] * len(arm_joints) if hand_joints is None else np.asarray(hand_joints, dtype=np.float64)
         if hand_joints is not None and len(hands) != len(arm_joints):
             raise ValueError(f"{len(hands)} hand configurations for {len(arm_joints)} arm configurations")
+        return arm_joints, hands
+
+    def verdicts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(B, n) arm configurations with (B, h) hand joints (None: the open hand) -> whether the
+        robot penetrates an obstacle (B,) and whether it collides with itself (B,)."""
+        arm_joints, hands = self._configurations(arm_joints, hand_joints)
         obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
         for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
             obstacle[i] = self.world.in_collision(q, h, self.obstacle_tolerance)  # places the robot at q, h
             itself[i] = bool(self._self_pairs())
         return obstacle, itself
+
+    def obstacle_penetrations(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
+                              ) -> list[dict[tuple[str, str], float]]:
+        """Where the robot penetrates the scene: per configuration (B, n) with hand joints (B, h) or
+        None, {(robot body, obstacle id): deepest penetration (m)} over the contacts deeper than
+        obstacle_tolerance; empty exactly where `verdicts` finds no obstacle hit."""
+        out = []
+        for q, h in zip(*self._configurations(arm_joints, hand_joints), strict=True):
+            self.world.set_configuration(q, h)
+            depth: dict[tuple[str, str], float] = {}
+            for c in self.world.contacts():
+                if c.distance < -self.obstacle_tolerance:
+                    key = (c.robot_body, c.other)
+                    depth[key] = max(depth.get(key, 0.0), -c.distance)
+            out.append(depth)
+        return out
 
     def collides(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
         """(B, n), (B, h) or None -> (B,) whether the robot penetrates an obstacle or itself."""
