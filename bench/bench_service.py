@@ -5,7 +5,10 @@
         --out docs/results/service_latency_1_iteration.json
 
 Starts grasp_server as its own process (loopback DDS), sends the fake depth camera's cloud
-of a box in S1, and writes docs/results/service_latency.json.
+of a box in S1, and writes docs/results/service_latency.json: p50 / p99 over the timed
+requests, and `ready_s`, the time from launching the server to its service being ready (its
+start-up and warm-up generations; with compile_constraints:=true the compiling, from torch's
+cache in TORCHINDUCTOR_CACHE_DIR, default /tmp/torchinductor_<user>, where it has them).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,20 +44,30 @@ def main() -> int:
     parser.add_argument("--scene", default="s1_corridor")
     parser.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                         help="a grasp_server parameter (repeatable), e.g. guidance_iterations:=1")
+    parser.add_argument("--cold-cache", action="store_true",
+                        help="give the server an empty torch compile cache (TORCHINDUCTOR_CACHE_DIR): "
+                             "ready_s is then a first start's, compiling included")
     parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "service_latency.json"))
     args = parser.parse_args()
 
     _, placed = build_fake_robot("ur5", args.scene, "primitive:box:0.05,0.06,0.12", xy=(0.6, 0.0))
     cloud = ObjectCamera(placed.mesh_table, placed.table_to_base).capture()
+    env = dict(os.environ)
+    cache = tempfile.TemporaryDirectory(prefix="inductor_cold_") if args.cold_cache else None
+    if cache is not None:
+        env["TORCHINDUCTOR_CACHE_DIR"] = cache.name
+    launched = time.perf_counter()
     server = subprocess.Popen([sys.executable, "-m", "armaware_ros.nodes.grasp_server", "--ros-args", "-p",
                                f"scene:={args.scene}",
                                *[a for p in args.param for a in ("-p", p)]],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     rclpy.init(args=[])  # this script's own --param NAME:=VALUE arguments are not remap rules
     client = GraspClient()
     try:
-        if not client.wait_until_ready(400.0):  # the warm-up compiles the constraint evaluation
+        if not client.wait_until_ready(900.0):  # compiling, with a cold cache: minutes
             raise SystemExit("grasp_server did not come up")
+        ready_s = time.perf_counter() - launched  # start-up, the warm-up generations (and compiling) included
+        print(f"grasp_server ready after {ready_s:.1f} s", flush=True)
         for i in range(args.warmup):
             client.generate(cloud, num_grasps=10, num_candidates=args.candidates, seed=i + 1)
         rss0 = psutil.Process(server.pid).memory_info().rss
@@ -71,6 +85,8 @@ def main() -> int:
         rclpy.shutdown()
         server.send_signal(2)
         server.wait(timeout=15)
+        if cache is not None:
+            cache.cleanup()
     ms = np.array(latency) * 1e3
     result = {
         "command": "python bench/bench_service.py " + " ".join(sys.argv[1:]),
@@ -80,6 +96,8 @@ def main() -> int:
         "p50_ms": round(float(np.percentile(ms, 50)), 1),
         "p99_ms": round(float(np.percentile(ms, 99)), 1),
         "server_p50_ms": round(float(np.percentile(np.array(server_s) * 1e3, 50)), 1),
+        "ready_s": round(ready_s, 1),
+        "cold_compile_cache": bool(args.cold_cache),
         "rss_growth_pct": round(100.0 * (rss1 / rss0 - 1.0), 2),
         "cpu": f"{os.cpu_count()} cores",
         "load_average_1min": round(os.getloadavg()[0], 2),
