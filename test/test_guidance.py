@@ -61,7 +61,7 @@ def test_options_defaults_overrides_and_errors():
         o.replace(gradient_at="noise")
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
-                     ("max_step_rad_end", 0.0), ("unguided_final_steps", -1)):
+                     ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0)):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
     with pytest.raises(ValueError, match="max_step_rad_end"):
@@ -102,6 +102,13 @@ def test_rotation_clip_schedule():
     s = o.replace(max_step_rad_end=0.1)
     assert s.rotation_clip(0) == 1.0 and s.rotation_clip(None) == 0.1
     assert s.rotation_clip(9) == pytest.approx(0.1) and s.rotation_clip(3) == pytest.approx(0.7)
+
+
+def test_translation_clip_after_the_fit():
+    o = load_sampler_options(max_step_m=0.001, max_step_m_after_fit=None)
+    assert [o.translation_clip(i) for i in (0, 9, None)] == [0.001, 0.001, 0.001]
+    s = o.replace(max_step_m_after_fit=0.005)
+    assert [s.translation_clip(i) for i in (0, 9, None)] == [0.001, 0.001, 0.005]
 
 
 def test_guided_denoising_steps():
@@ -463,6 +470,12 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     moved = ~np.isclose(after.wrist_poses, fit.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))
     assert moved.any() and not (moved & fit.feasible).any()
     assert after.feasible.sum() > fit.feasible.sum()
+    # a larger translation clip after the fit moves the same candidates further; the denoising and
+    # the feasible candidates it left are untouched
+    wide = run("guided", max_step_m_after_fit=0.01)
+    np.testing.assert_array_equal(wide.wrist_poses[fit.feasible], after.wrist_poses[fit.feasible])
+    shift = np.linalg.norm(wide.wrist_poses[:, :3, 3] - fit.wrist_poses[:, :3, 3], axis=1)
+    assert shift[moved].max() > np.linalg.norm(after.wrist_poses[:, :3, 3] - fit.wrist_poses[:, :3, 3], axis=1).max()
     refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
     assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
     np.testing.assert_array_equal(run("rs", guidance_after_fit=5).wrist_poses, run("rs").wrist_poses)

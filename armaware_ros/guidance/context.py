@@ -209,7 +209,8 @@ class SamplingContext:
     def pose_step(self, grad_twist: torch.Tensor, v: torch.Tensor, step: int | None = None) -> torch.Tensor:
         """Twist gradient at the poses of v -> the descent step in metric pose units
         (pose_gradient.guidance_pose_step), as a change of the normalized vectors (B, 9), with
-        the rotation clip of denoising step `step` (None: after the fit; options.rotation_clip)."""
+        the clips of denoising step `step` (None: after the fit; options.translation_clip and
+        rotation_clip)."""
         o = self.options
         with self.timer("conversion"):
             if o.nullspace_projection:
@@ -217,7 +218,7 @@ class SamplingContext:
                 grad_twist = palm_point_nullspace(grad_twist, T, self.palm_point)
             pose_step = _compiled_pose_step if o.compile_constraints else guidance_pose_step
             return pose_step(grad_twist, v, self.cond.normalizer.centroid, self.cond.normalizer.scale,
-                             o.pose_step_gain, o.guidance_length, o.max_step_m, o.rotation_clip(step),
+                             o.pose_step_gain, o.guidance_length, o.translation_clip(step), o.rotation_clip(step),
                              o.guidance_pivot == "object")
 
     # ---- the shared evaluation protocol -------------------------------------------------

@@ -36,6 +36,7 @@ class SamplerOptions:
     pose_step_gain: float = 5e-4
     guidance_length: float = 0.1
     max_step_m: float | None = 0.001
+    max_step_m_after_fit: float | None = None
     max_step_rad: float | None = 0.2
     max_step_rad_end: float | None = None
     step_schedule: str = "constant"
@@ -82,6 +83,8 @@ class SamplerOptions:
         need(self.pose_step_gain > 0, "pose_step_gain", "must be > 0")
         need(self.guidance_length > 0, "guidance_length", "must be > 0")
         need(self.max_step_m is None or self.max_step_m > 0, "max_step_m", "must be > 0 or null")
+        need(self.max_step_m_after_fit is None or self.max_step_m_after_fit > 0, "max_step_m_after_fit",
+             "must be > 0 or null")
         need(self.max_step_rad is None or self.max_step_rad > 0, "max_step_rad", "must be > 0 or null")
         need(self.max_step_rad_end is None or self.max_step_rad_end > 0, "max_step_rad_end", "must be > 0 or null")
         need(self.max_step_rad_end is None or self.max_step_rad is not None, "max_step_rad_end",
@@ -104,6 +107,13 @@ class SamplerOptions:
         need(self.pd_iterations >= 1, "pd_iterations", "must be >= 1")
         need(self.psr_iterations >= 0, "psr_iterations", "must be >= 0")
         need(self.psr_step > 0, "psr_step", "must be > 0")
+
+    def translation_clip(self, step: int | None = None) -> float | None:
+        """The pose step's translation clip (m): max_step_m at every denoising step; step None (the
+        guidance after the fit): max_step_m_after_fit where it is set."""
+        if step is None and self.max_step_m_after_fit is not None:
+            return self.max_step_m_after_fit
+        return self.max_step_m
 
     def rotation_clip(self, step: int | None = None) -> float | None:
         """The pose step's rotation clip (rad) at denoising step `step` (0 = the first of
