@@ -20,7 +20,7 @@ pose_step_gain: 0.0005         # pose: step = -gain (G_p, G_w / guidance_length^
 guidance_length: 0.1           # pose: metres per radian of the step's metric (the UR5's: 0.05, arms)
 max_step_m: 0.001              # pose: max translation per step (m; null: off)
 max_step_m_after_fit: null     # pose: the translation clip of the guidance after the fit (null: max_step_m). 5 mm:
-                               #   S2 FR 58.2 -> 69.8 %, S1 70.5 -> 73.5, GSR 1-6 points lower (40 objects, docs/results.md)
+                               #   S2 FR 60.2 -> 71.9 %, S1 68.0 -> 72.4, but S2 GSR 0.84x RS (220 objects, docs/results.md)
 max_step_rad: 0.2              # pose: max rotation per step (rad; null: off); the UR5's is 2.0 (arms, at the end)
 max_step_rad_end: null         # pose: the rotation clip at the last denoising step and after the fit, linear from
                                #   max_step_rad at the first (null: max_step_rad throughout; with compile_constraints
