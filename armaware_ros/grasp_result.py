@@ -28,6 +28,11 @@ class RankedGrasps:
     num_feasible_total: int | None = None  # feasible among all candidates (not only the returned ones)
     self_collision: np.ndarray | None = None  # (B,) bool: the robot collides with itself at q* (then infeasible)
     num_self_colliding_total: int | None = None  # candidates feasible but for a self-collision
+    num_unreachable_total: int | None = None  # candidates whose wrist pose the IK does not reach
+    # reachable candidates the meshes find in the scene, per "part / obstacle" pair ("hand" for any
+    # hand body), most frequent first; None with the sphere verdict
+    collision_counts: dict[str, int] | None = None
+    num_colliding_total: int | None = None  # reachable candidates in the scene (either verdict)
 
     @property
     def num_feasible(self) -> int:
@@ -35,6 +40,21 @@ class RankedGrasps:
         if self.num_feasible_total is not None:
             return self.num_feasible_total
         return int(np.count_nonzero(self.feasible))
+
+    def infeasibility_summary(self, top: int = 3) -> str:
+        """Why candidates are not feasible, in words: how many the IK does not reach, how many it
+        reaches with the robot in the scene, and the `top` most frequent part / obstacle pairs
+        of those ("" when nothing was counted)."""
+        parts = []
+        if self.num_unreachable_total:
+            parts.append(f"{self.num_unreachable_total} out of reach")
+        if self.num_colliding_total:
+            text = f"{self.num_colliding_total} reached with the robot in the scene"
+            if self.collision_counts:
+                pairs = ", ".join(f"{pair} {n}" for pair, n in list(self.collision_counts.items())[:top])
+                text += f" (most often {pairs})"
+            parts.append(text)
+        return "; ".join(parts)
 
     def __len__(self) -> int:
         return int(self.wrist_poses.shape[0])

@@ -176,6 +176,9 @@ class GraspPipeline:
             replaced = self._rebranch(sampler, check, res, blocked, q_ref, meshes)
             scene_clear[replaced], self_colliding[replaced] = True, False
         feasible = res.reach_feasible & scene_clear & ~self_colliding
+        colliding = res.reach_feasible & ~scene_clear
+        counts = (check.collision_counts(res.arm_joints[colliding], res.hand_joints[colliding])
+                  if meshes and colliding.any() else {} if meshes else None)
         order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]
         joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)
@@ -189,4 +192,6 @@ class GraspPipeline:
             candidates=len(res), arm_link_positions=links, num_feasible_total=int(feasible.sum()),
             self_collision=self_colliding[order],
             num_self_colliding_total=int((res.reach_feasible & scene_clear & self_colliding).sum()),
+            num_unreachable_total=int((~res.reach_feasible).sum()), collision_counts=counts,
+            num_colliding_total=int(colliding.sum()),
         )

@@ -22,12 +22,7 @@ import numpy as np
 import per_scene  # bench/per_scene.py, beside this script
 
 
-def part_of(body: str, hand_prefix: str) -> str:
-    """A MuJoCo robot body -> the part it is counted under: 'hand' for every hand body, else the arm link."""
-    return "hand" if body.startswith(hand_prefix) else body
-
-
-def method_row(cell, requests, method: str, hand_prefix: str) -> dict:
+def method_row(cell, requests, method: str) -> dict:
     counts, kinds, deepest = Counter(), Counter(), Counter()
     touching: dict[str, list[float]] = defaultdict(list)
     for req in requests:
@@ -38,10 +33,11 @@ def method_row(cell, requests, method: str, hand_prefix: str) -> dict:
         idx = np.nonzero(~clear)[0]
         counts["colliding"] += len(idx)
         counts["colliding_but_spheres_clear"] += int(res.collision_free[idx].sum())
-        for where in cell.collision.check.obstacle_penetrations(res.arm_joints[idx], res.hand_joints[idx]):
+        check = cell.collision.check
+        for where in check.obstacle_penetrations(res.arm_joints[idx], res.hand_joints[idx]):
             depth: dict[tuple[str, str], float] = {}
             for (body, obstacle), d in where.items():
-                key = (part_of(body, hand_prefix), obstacle)
+                key = (check.part(body), obstacle)
                 depth[key] = max(depth.get(key, 0.0), d)
             hand = any(part == "hand" for part, _ in depth)
             arm = any(part != "hand" for part, _ in depth)
@@ -57,13 +53,12 @@ def method_row(cell, requests, method: str, hand_prefix: str) -> dict:
 
 def scene_row(args, scene: str) -> dict:
     from armaware_ros.evaluation.benchmark import bench_cell, object_requests
-    from armaware_ros.sim.robot_world import HAND_PREFIX
 
     cell = bench_cell(args.arm, scene, args.model)
     requests = list(object_requests(cell.bench, args.dataset, args.objects))
     out = {"arm": args.arm, "scene": cell.bench.name, "objects": args.objects}
     for method in ("guided", "rs"):
-        out[method] = method_row(cell, requests, method, HAND_PREFIX)
+        out[method] = method_row(cell, requests, method)
     return out
 
 

@@ -57,6 +57,8 @@ def test_ranked_grasps_for_an_object_in_the_corridor(server, cloud):
     assert response.success, response.message
     assert len(response.grasps) == 5 and response.candidates == 40
     assert 0 < response.feasible <= 40 and response.elapsed_s > 0
+    if response.feasible < 40:  # the message says why the others are not feasible
+        assert "not feasible:" in response.message, response.message
     feasible = [g.feasible for g in response.grasps]
     assert feasible == sorted(feasible, reverse=True), "feasible grasps must come first"
     meshes = RobotCollisionCheck(UR5, load_scene("s1_corridor"))  # the server's verdict (min_clearance: the spheres')

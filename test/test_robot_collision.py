@@ -104,6 +104,23 @@ def test_no_feasible_grasp_has_the_robot_in_the_scene_or_in_itself(corridor_pipe
             assert not (result.feasible & hits_obstacle).any()
         else:
             assert (result.min_clearance[result.feasible] > 0).all()
+        # every candidate is feasible, out of reach, in the scene, or feasible but for itself
+        assert (result.num_feasible + result.num_unreachable_total + result.num_colliding_total
+                + result.num_self_colliding_total) == result.candidates
+        lower, upper = pipe.arm.lower.numpy() - 1e-9, pipe.arm.upper.numpy() + 1e-9
+        inside = ((result.arm_joints >= lower) & (result.arm_joints <= upper)).all(1)
+        reached = (result.reach_error_m <= 0.005) & (result.reach_error_rad <= 0.02) & inside
+        assert result.num_unreachable_total == int((~reached).sum())
+        if collision_check == "meshes":
+            assert result.num_colliding_total == int((hits_obstacle & reached).sum())
+            counts = result.collision_counts
+            assert all(1 <= n <= result.num_colliding_total for n in counts.values())
+            assert (sum(counts.values()) >= result.num_colliding_total) and list(counts.values()) == sorted(
+                counts.values(), reverse=True)
+        else:
+            assert result.collision_counts is None
+        if result.num_colliding_total:
+            assert f"{result.num_colliding_total} reached with the robot in the scene" in result.infeasibility_summary()
 
 
 def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):
@@ -183,6 +200,9 @@ def test_obstacle_penetrations_name_the_parts_where_the_verdict_hits():
     for w in where:
         for (body, obstacle), depth in w.items():
             assert body in bodies and obstacle in ids and depth > 0.0
+    counts = check.collision_counts(q, hands)
+    assert sum(1 for w in where if w) <= sum(counts.values())
+    assert all(pair.split(" / ")[0] == "hand" or not pair.startswith("mounted_") for pair in counts)
     # a tolerance deeper than every contact leaves nothing
     deepest = max(d for w in where for d in w.values())
     assert not any(RobotCollisionCheck(arm, scene, obstacle_tolerance=deepest + 1e-6).obstacle_penetrations(q, hands))

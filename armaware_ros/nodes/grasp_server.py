@@ -253,13 +253,14 @@ class GraspServer(Node):
             response.candidates = int(result.candidates)
             response.feasible = int(result.num_feasible)
             response.success = bool(result.feasible.any())
+            why = result.infeasibility_summary()
             response.message = (
                 f"{response.feasible} of {response.candidates} candidates feasible ({request.method})"
                 if response.success else
                 f"no feasible grasp among {response.candidates} candidates ({request.method}); "
-                "returned the best infeasible ones: the object may be out of reach or blocked"
+                "returned the best infeasible ones" + ("" if why else ": the object may be out of reach or blocked")
             ) + (f"; {result.num_self_colliding_total} more would be but for the robot colliding with itself"
-                 if result.num_self_colliding_total else "")
+                 if result.num_self_colliding_total else "") + (f"; not feasible: {why}" if why else "")
         except REQUEST_ERRORS as exc:
             response.success = False
             response.message = str(exc)
@@ -268,7 +269,7 @@ class GraspServer(Node):
             response.success = False
             response.message = f"internal error: {type(exc).__name__}: {exc}"
         response.elapsed_s = float(time.perf_counter() - start)
-        self._report(response)
+        self._report(response, result)
         return response, result
 
     def _on_generate(self, msg, response):
@@ -293,13 +294,21 @@ class GraspServer(Node):
         finally:
             self._regrasp_busy.release()
 
-    def _report(self, response) -> None:
+    def _report(self, response, result=None) -> None:
         status = DiagnosticStatus(name="grasp_server: generate_grasps", hardware_id=self._p("arm"))
         status.level = DiagnosticStatus.OK if response.success else DiagnosticStatus.WARN
         status.message = response.message[:200]
         status.values = [KeyValue(key="candidates", value=str(response.candidates)),
                          KeyValue(key="feasible", value=str(response.feasible)),
                          KeyValue(key="elapsed_s", value=f"{response.elapsed_s:.4f}")]
+        if result is not None:
+            for key, n in (("out_of_reach", result.num_unreachable_total),
+                           ("in_the_scene", result.num_colliding_total),
+                           ("self_colliding", result.num_self_colliding_total)):
+                if n is not None:
+                    status.values.append(KeyValue(key=key, value=str(n)))
+            for pair, n in list((result.collision_counts or {}).items())[:5]:
+                status.values.append(KeyValue(key=f"in_the_scene: {pair}", value=str(n)))
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_pub.publish(diag)

@@ -17,7 +17,7 @@ import numpy as np
 
 from armaware_ros.scene.scene import Scene
 from armaware_ros.sim.hand_model import HandModel
-from armaware_ros.sim.robot_world import RobotWorld
+from armaware_ros.sim.robot_world import HAND_PREFIX, RobotWorld
 
 
 class RobotCollisionCheck:
@@ -84,6 +84,20 @@ class RobotCollisionCheck:
                     depth[key] = max(depth.get(key, 0.0), -c.distance)
             out.append(depth)
         return out
+
+    @staticmethod
+    def part(body: str) -> str:
+        """A robot body of the world -> the part reports name: 'hand' for any hand body, else the arm link."""
+        return "hand" if body.startswith(HAND_PREFIX) else body
+
+    def collision_counts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> dict[str, int]:
+        """How many of the configurations have each part in each obstacle: {"part / obstacle": count},
+        most frequent first (a configuration counts once per pair)."""
+        counts: dict[str, int] = {}
+        for where in self.obstacle_penetrations(arm_joints, hand_joints):
+            for key in {f"{self.part(body)} / {obstacle}" for body, obstacle in where}:
+                counts[key] = counts.get(key, 0) + 1
+        return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
     def collides(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> np.ndarray:
         """(B, n), (B, h) or None -> (B,) whether the robot penetrates an obstacle or itself."""
