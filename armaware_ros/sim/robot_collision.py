@@ -87,7 +87,7 @@ class RobotCollisionCheck:
 
     @staticmethod
     def part(body: str) -> str:
-        """A robot body of the world -> the part reports name: 'hand' for any hand body, else the arm link."""
+        """A robot body of the world -> its name in reports: 'hand' for any hand body, else the body's own."""
         return "hand" if body.startswith(HAND_PREFIX) else body
 
     def collision_counts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> dict[str, int]:
