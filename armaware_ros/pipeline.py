@@ -168,7 +168,7 @@ class GraspPipeline:
         res = sampler.sample(request.points_base, q_cur=q_ref if request.use_joint_proximity else None,
                              num_candidates=request.num_candidates, seed=request.seed, method=request.method,
                              options=overrides, collides=check.collides if meshes else None)
-        hits_obstacle, self_colliding = check.verdicts(res.arm_joints, res.hand_joints)
+        hits_obstacle, self_colliding, penetrations = check.inspect(res.arm_joints, res.hand_joints)
         scene_clear = ~hits_obstacle if meshes else res.collision_free.copy()
         blocked = res.reach_feasible & ~(scene_clear & ~self_colliding)
         if blocked.any():
@@ -176,9 +176,9 @@ class GraspPipeline:
             replaced = self._rebranch(sampler, check, res, blocked, q_ref, meshes)
             scene_clear[replaced], self_colliding[replaced] = True, False
         feasible = res.reach_feasible & scene_clear & ~self_colliding
+        # the colliding candidates kept their q* (a replaced branch is clear), so the first pass holds
         colliding = res.reach_feasible & ~scene_clear
-        counts = (check.collision_counts(res.arm_joints[colliding], res.hand_joints[colliding])
-                  if meshes and colliding.any() else {} if meshes else None)
+        counts = check.pair_counts([penetrations[i] for i in np.flatnonzero(colliding)]) if meshes else None
         order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
         q_star = res.arm_joints[order]
         joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)

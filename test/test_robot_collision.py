@@ -200,7 +200,7 @@ def test_obstacle_penetrations_name_the_parts_where_the_verdict_hits():
     for w in where:
         for (body, obstacle), depth in w.items():
             assert body in bodies and obstacle in ids and depth > 0.0
-    counts = check.collision_counts(q, hands)
+    counts = RobotCollisionCheck.pair_counts(where)
     assert sum(1 for w in where if w) <= sum(counts.values())
     assert all(pair.split(" / ")[0] == "hand" or not pair.startswith("mounted_") for pair in counts)
     # a tolerance deeper than every contact leaves nothing

@@ -254,13 +254,17 @@ class GraspServer(Node):
             response.feasible = int(result.num_feasible)
             response.success = bool(result.feasible.any())
             why = result.infeasibility_summary()
-            response.message = (
-                f"{response.feasible} of {response.candidates} candidates feasible ({request.method})"
-                if response.success else
-                f"no feasible grasp among {response.candidates} candidates ({request.method}); "
-                "returned the best infeasible ones" + ("" if why else ": the object may be out of reach or blocked")
-            ) + (f"; {result.num_self_colliding_total} more would be but for the robot colliding with itself"
-                 if result.num_self_colliding_total else "") + (f"; not feasible: {why}" if why else "")
+            if response.success:
+                notes = [f"{response.feasible} of {response.candidates} candidates feasible ({request.method})"]
+            else:
+                hint = "" if why else ": the object may be out of reach or blocked"
+                notes = [f"no feasible grasp among {response.candidates} candidates ({request.method})",
+                         f"returned the best infeasible ones{hint}"]
+            if result.num_self_colliding_total:
+                notes.append(f"{result.num_self_colliding_total} more would be but for the robot colliding with itself")
+            if why:
+                notes.append(f"not feasible: {why}")
+            response.message = "; ".join(notes)
         except REQUEST_ERRORS as exc:
             response.success = False
             response.message = str(exc)

@@ -62,40 +62,45 @@ class RobotCollisionCheck:
                  ) -> tuple[np.ndarray, np.ndarray]:
         """(B, n) arm configurations with (B, h) hand joints (None: the open hand) -> whether the
         robot penetrates an obstacle (B,) and whether it collides with itself (B,)."""
-        arm_joints, hands = self._configurations(arm_joints, hand_joints)
-        obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
-        for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
-            obstacle[i] = self.world.in_collision(q, h, self.obstacle_tolerance)  # places the robot at q, h
-            itself[i] = bool(self._self_pairs())
-        return obstacle, itself
+        return self.inspect(arm_joints, hand_joints)[:2]
 
     def obstacle_penetrations(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
                               ) -> list[dict[tuple[str, str], float]]:
         """Where the robot penetrates the scene: per configuration (B, n) with hand joints (B, h) or
         None, {(robot body, obstacle id): deepest penetration (m)} over the contacts deeper than
         obstacle_tolerance; empty exactly where `verdicts` finds no obstacle hit."""
-        out = []
-        for q, h in zip(*self._configurations(arm_joints, hand_joints), strict=True):
+        return self.inspect(arm_joints, hand_joints)[2]
+
+    def inspect(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, list[dict[tuple[str, str], float]]]:
+        """`verdicts` and `obstacle_penetrations` from one collision pass per configuration."""
+        arm_joints, hands = self._configurations(arm_joints, hand_joints)
+        obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
+        where = []
+        for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
             self.world.set_configuration(q, h)
             depth: dict[tuple[str, str], float] = {}
             for c in self.world.contacts():
                 if c.distance < -self.obstacle_tolerance:
                     key = (c.robot_body, c.other)
                     depth[key] = max(depth.get(key, 0.0), -c.distance)
-            out.append(depth)
-        return out
+            where.append(depth)
+            obstacle[i] = bool(depth)
+            itself[i] = bool(self._self_pairs())
+        return obstacle, itself, where
 
     @staticmethod
     def part(body: str) -> str:
         """A robot body of the world -> its name in reports: 'hand' for any hand body, else the body's own."""
         return "hand" if body.startswith(HAND_PREFIX) else body
 
-    def collision_counts(self, arm_joints: np.ndarray, hand_joints: np.ndarray | None = None) -> dict[str, int]:
-        """How many of the configurations have each part in each obstacle: {"part / obstacle": count},
-        most frequent first (a configuration counts once per pair)."""
+    @classmethod
+    def pair_counts(cls, penetrations: list[dict[tuple[str, str], float]]) -> dict[str, int]:
+        """obstacle_penetrations' result -> how many configurations have each part in each obstacle:
+        {"part / obstacle": count}, most frequent first (a configuration counts once per pair)."""
         counts: dict[str, int] = {}
-        for where in self.obstacle_penetrations(arm_joints, hand_joints):
-            for key in {f"{self.part(body)} / {obstacle}" for body, obstacle in where}:
+        for where in penetrations:
+            for key in {f"{cls.part(body)} / {obstacle}" for body, obstacle in where}:
                 counts[key] = counts.get(key, 0) + 1
         return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
