@@ -77,6 +77,11 @@ fit_keeps_feasibility: false
 # (docs/results.md, "Guidance after the fit"): UR5 FR S1-S3 38.6 / 36.7 / 39.2 -> 46.9 / 46.9 / 54.0 %
 # with every GSR ratio to RS >= 0.9 (10 and 20 raise FR further and take S3's below). 0: off.
 guidance_after_fit: 5          # the UR5's: 6 (arms)
+# Then up to this many more steps for the candidates the IK still does not reach (the reached ones
+# that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
+# CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
+# 0.99x RS; 12-15 % less eager throughput (docs/results.md, "Reach steps after the fit"). 0: off.
+reach_steps_after_fit: 0
 refit_after_guidance: false     # fit the moved grasps once more (a pilot: less FR, GSR no better)
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
 reach_tol_m: 0.005

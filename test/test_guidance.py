@@ -483,6 +483,26 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
         run("guided", guidance_after_fit=-1)
 
 
+def test_reach_steps_after_the_fit_move_only_the_candidates_out_of_reach(ur5):
+    # B: an object at the edge of the UR5's reach, where some guided candidates stay out of reach
+    sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "b_boundary")
+    cloud = box_cloud((0.8, 0.0, 0.25))
+
+    def run(**options):
+        return sampler.sample(cloud, num_candidates=32, seed=3, method="guided", options=options)
+
+    before, after = run(reach_steps_after_fit=0), run(reach_steps_after_fit=30)
+    targets = ~before.reach_feasible
+    assert targets.any()
+    moved = ~np.isclose(after.wrist_poses, before.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))
+    assert moved.any() and not (moved & ~targets).any()
+    np.testing.assert_array_equal(after.hand_joints, before.hand_joints)  # the fitted joints are held
+    assert after.reach_feasible.sum() > before.reach_feasible.sum()
+    assert after.feasible[before.feasible].all()
+    with pytest.raises(ValueError, match="reach_steps_after_fit"):
+        run(reach_steps_after_fit=-1)
+
+
 def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_sampler):
     from armaware_ros.sim.robot_collision import RobotCollisionCheck
 

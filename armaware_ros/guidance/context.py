@@ -222,13 +222,14 @@ class SamplingContext:
                              o.guidance_pivot == "object")
 
     # ---- the shared evaluation protocol -------------------------------------------------
-    def _reach_ok(self, val: ArmValue) -> torch.Tensor:
+    def reach_ok(self, val: ArmValue) -> torch.Tensor:
+        """The IK verdict: q* inside the limits and FK(q*) within reach_tol_m / reach_tol_rad of the pose."""
         o = self.options
         return val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
 
     def feasible(self, val: ArmValue) -> torch.Tensor:
         """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
-        return self._reach_ok(val) & (val.clearance > 0)
+        return self.reach_ok(val) & (val.clearance > 0)
 
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
                collides=None, after_fit=None) -> SampleResult:
@@ -270,7 +271,7 @@ class SamplingContext:
                 else:
                     hands = torch.cat([q_fit, joints]).detach().double().cpu().numpy()
                     clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))
-                    feasible = self._reach_ok(both) & clear
+                    feasible = self.reach_ok(both) & clear
                 val_fit, val_raw = _rows(both, slice(0, B)), _rows(both, slice(B, 2 * B))
                 keep = feasible[:B] | ~feasible[B:]
                 x0 = torch.where(keep[:, None], x_fit, x0)
@@ -284,7 +285,7 @@ class SamplingContext:
             val = self.evaluate(x0, lam, gradient=False, all_on=True, hand_joints=joints, poses=X)
         with self.timer("evaluator"), torch.inference_mode():
             scores = self.model.evaluator.probability(x0, joints, self.cond.feature)
-        reach_ok = self._reach_ok(val)
+        reach_ok = self.reach_ok(val)
         colli_ok = val.clearance > 0
         arm = self.constraints.arm
 

@@ -99,20 +99,30 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     evaluated again stays where it is). Not down to a single candidate, and not at all with
     compile_constraints: a new batch size can cost a compilation there, and a batch of one
     always does for the compiled helpers of the eager evaluation too (dynamo specializes size
-    one), seconds in the middle of a request."""
+    one), seconds in the middle of a request.
+
+    Then up to `reach_steps_after_fit` more steps for the candidates the IK still does not reach:
+    a reach repair turns the hand round the object towards the arm. The reached ones that still
+    collide are left where they are: more steps for every infeasible candidate cost GSR
+    (docs/results.md, "Guidance after the fit"; restricted to the candidates the spheres call
+    clear, B gains half as much, "Reach steps after the fit"). With compile_constraints too these
+    steps take only the candidates out of reach: at most a few per cent of the batch for up to
+    tens of steps, where the whole batch cost 30 % of the compiled throughput; the first such
+    batch size in a process compiles once more."""
     o = ctx.options
     v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
     rows = torch.arange(v.shape[0])
-    for _ in range(o.guidance_after_fit):
+    for k in range(o.guidance_after_fit + o.reach_steps_after_fit):
         value = ctx.evaluate(v[rows], lam[rows], gradient=True, hand_joints=hand_joints[rows])
-        active = ~ctx.feasible(value)
+        active = ~ctx.feasible(value) if k < o.guidance_after_fit else ~ctx.reach_ok(value)
         if not active.any():
             break
         lam_rows = torch.where(active, lam[rows] + o.eta_lambda * value.f_c, lam[rows])
         step = ctx.pose_step(value.gradient_with(lam_rows), v[rows]).to(v.dtype)
         lam[rows] = lam_rows
         v[rows] = v[rows] + torch.where(active[:, None], step, torch.zeros_like(step))
-        if not o.compile_constraints and int(active.sum()) > 1:
+        reaching_next = k + 1 >= o.guidance_after_fit
+        if int(active.sum()) > 1 and (reaching_next or not o.compile_constraints):
             rows = rows[active]
     return v

@@ -131,7 +131,7 @@ class ArmAwareSampler:
         if method == "guided":
             _warn_if_no_step_is_guided(opts)
             x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history)
-            if opts.guidance_after_fit and guidance_enabled(opts):
+            if (opts.guidance_after_fit or opts.reach_steps_after_fit) and guidance_enabled(opts):
                 after_fit = functools.partial(guidance_after_fit, ctx)
         elif method == "rs":
             x0, hist = denoise(ctx, x_T, guided=False, record=record_history)

@@ -61,6 +61,7 @@ class SamplerOptions:
     fit_to_cloud: bool = True
     fit_keeps_feasibility: bool = False
     guidance_after_fit: int = 5
+    reach_steps_after_fit: int = 0
     refit_after_guidance: bool = False
     reach_tol_m: float = 0.005
     reach_tol_rad: float = 0.02
@@ -80,6 +81,7 @@ class SamplerOptions:
         need(self.gradient_clip is None or self.gradient_clip > 0, "gradient_clip", "must be > 0 or null")
         need(self.guidance_space in GUIDANCE_SPACE, "guidance_space", f"must be one of {GUIDANCE_SPACE}")
         need(self.guidance_after_fit >= 0, "guidance_after_fit", "must be >= 0")
+        need(self.reach_steps_after_fit >= 0, "reach_steps_after_fit", "must be >= 0")
         need(self.pose_step_gain > 0, "pose_step_gain", "must be > 0")
         need(self.guidance_length > 0, "guidance_length", "must be > 0")
         need(self.max_step_m is None or self.max_step_m > 0, "max_step_m", "must be > 0 or null")

@@ -78,6 +78,8 @@ PARAMETERS = {
     "guidance_iterations": (-1, _int("guidance steps per denoising step; < 1: sampler.yaml's", -1, 100)),
     "guidance_after_fit": (-1, _int("guidance steps after the cloud fit for the candidates it left infeasible; "
                                     "< 0: sampler.yaml's, 0: none", -1, 100)),
+    "reach_steps_after_fit": (-1, _int("further guidance steps after those for the candidates still out of reach; "
+                                       "< 0: sampler.yaml's, 0: none", -1, 100)),
     "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
                                          "candidates; compiled during the warm-up (minutes)")),
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
@@ -153,6 +155,7 @@ class GraspServer(Node):
         return {"steps": int(self._p("ddim_steps")), "lambda_c": self._p("lambda_c"), "lambda_s": self._p("lambda_s"),
                 "guidance_iterations": int(self._p("guidance_iterations")),
                 "guidance_after_fit": int(self._p("guidance_after_fit")),
+                "reach_steps_after_fit": int(self._p("reach_steps_after_fit")),
                 "compile_constraints": bool(self._p("compile_constraints")),
                 "fit_to_cloud": bool(self._p("fit_to_cloud")),
                 "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),
