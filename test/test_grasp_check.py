@@ -73,3 +73,22 @@ def test_bad_input_is_named(check, dataset_grasp):
         check.check(world, pose, joints[:5])
     with pytest.raises(ValueError, match="7 numbers"):
         check.check(world, pose[:6], joints)
+
+
+def test_mujoco_warnings_go_to_the_log_and_still_count(capfd, caplog):
+    import logging
+
+    import mujoco
+
+    from armaware_ros.sim.grasp_check import mujoco_warnings_logged
+
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body>"
+                                           "</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    data.qvel[:] = 1e20  # diverges at the first step
+    with caplog.at_level(logging.DEBUG, logger="armaware_ros.sim.grasp_check"), mujoco_warnings_logged():
+        mujoco.mj_step(model, data)
+    assert "WARNING" not in "".join(capfd.readouterr())
+    assert any("QVEL" in r.getMessage() for r in caplog.records)
+    assert data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number == 1  # what GraspWorld.unstable reads
+    assert mujoco.get_mju_user_warning() is None  # MuJoCo's own printing restored

@@ -20,7 +20,9 @@ qy, qz, qw]) and target hand joints. The check (parameters in config/grasp_check
    fixed, so relative to the table frame as well), sampled every pull_time / 5.
 
 A simulation that diverges (MuJoCo's bad-qacc / qpos / qvel warnings, after which it
-silently resets the state) fails the grasp ("unstable").
+silently resets the state) fails the grasp ("unstable"). MuJoCo's warning texts, which it
+prints to stdout, go to this module's logger at DEBUG during a check: they are counted in
+the verdict, and a benchmark printed hundreds of them between its progress lines.
 
 Deterministic: every check starts from mj_resetData and a fixed input, so the same input
 gives the same verdict.
@@ -28,6 +30,8 @@ gives the same verdict.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +42,8 @@ import yaml
 from armaware_ros.kinematics.config_paths import config_dir
 from armaware_ros.sim.grasp_world import GraspWorld, WorldOptions
 from armaware_ros.sim.hand_model import HandModel
+
+log = logging.getLogger(__name__)
 
 DEFAULT_CHECK_CONFIG = config_dir() / "grasp_check.yaml"
 PULL_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
@@ -95,6 +101,18 @@ def _quat_angle_deg(q1: np.ndarray, q2: np.ndarray) -> float:
     return float(np.degrees(2.0 * np.arccos(min(1.0, dot))))
 
 
+@contextlib.contextmanager
+def mujoco_warnings_logged():
+    """MuJoCo's warnings (a process-wide handler) to this module's logger at DEBUG, the previous
+    handler restored after. MuJoCo still counts them in MjData.warning (GraspWorld.unstable)."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: log.debug("MuJoCo: %s", text))
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 class GraspCheck:
     """Runs the check on a GraspWorld (one compiled object scene, reused)."""
 
@@ -116,6 +134,10 @@ class GraspCheck:
         return np.clip(target_joints + hc.squeeze_offset * self._close_dir, hc.lower, hc.upper)
 
     def check(self, world: GraspWorld, wrist_pose7, target_joints) -> CheckResult:
+        with mujoco_warnings_logged():
+            return self._check(world, wrist_pose7, target_joints)
+
+    def _check(self, world: GraspWorld, wrist_pose7, target_joints) -> CheckResult:
         cfg = self.config
         hc = self.hand.config
         target = np.asarray(target_joints, dtype=np.float64)
