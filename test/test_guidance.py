@@ -478,6 +478,16 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     assert shift[moved].max() > np.linalg.norm(after.wrist_poses[:, :3, 3] - fit.wrist_poses[:, :3, 3], axis=1).max()
     refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
     assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
+    # with refit_keeps_feasibility the refit is kept only where it leaves a feasible grasp feasible
+    kept = run("guided", guidance_after_fit=5, refit_after_guidance=True, refit_keeps_feasibility=True)
+    five = run("guided", guidance_after_fit=5)
+    assert kept.feasible[five.feasible].all()
+    assert kept.feasible.sum() >= refit.feasible.sum()
+    def same(a, b):
+        return np.isclose(a, b, rtol=0, atol=1e-12).all(axis=1)
+
+    refitted = same(kept.hand_joints, refit.hand_joints)
+    assert refitted.any() and (refitted | same(kept.hand_joints, five.hand_joints)).all()
     np.testing.assert_array_equal(run("rs", guidance_after_fit=5).wrist_poses, run("rs").wrist_poses)
     with pytest.raises(ValueError, match="guidance_after_fit"):
         run("guided", guidance_after_fit=-1)

@@ -231,6 +231,15 @@ class SamplingContext:
         """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
         return self.reach_ok(val) & (val.clearance > 0)
 
+    def _keeps_feasibility(self, x_new, q_new, x_old, q_old, lam) -> torch.Tensor:
+        """(B,) bool: the new version of each candidate does not turn a sphere / IK-feasible old one
+        infeasible (both judged in one evaluation)."""
+        B = x_new.shape[0]
+        both = self.evaluate(torch.cat([x_new, x_old]), lam.repeat(2), gradient=False, all_on=True,
+                             hand_joints=torch.cat([q_new, q_old]))
+        feasible = self.feasible(both)
+        return feasible[:B] | ~feasible[B:]
+
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
                collides=None, after_fit=None) -> SampleResult:
         """Joints, scores, q* = argmin f over the IK set (all constraints, lambda_c = lambda_c_init).
@@ -256,7 +265,12 @@ class SamplingContext:
                 with self.timer("guidance_after_fit"):
                     x_fit = after_fit(x_fit, q_fit)
                 if o.refit_after_guidance:
-                    x_fit, q_fit = fit(self.poses(x_fit))
+                    x_re, q_re = fit(self.poses(x_fit))
+                    if o.refit_keeps_feasibility:
+                        keep = self._keeps_feasibility(x_re, q_re, x_fit, q_fit, lam)
+                        x_re = torch.where(keep[:, None], x_re, x_fit)
+                        q_re = torch.where(keep[:, None], q_re, q_fit)
+                    x_fit, q_fit = x_re, q_re
             X_fit = self.poses(x_fit)
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an

@@ -63,6 +63,7 @@ class SamplerOptions:
     guidance_after_fit: int = 5
     reach_steps_after_fit: int = 0
     refit_after_guidance: bool = False
+    refit_keeps_feasibility: bool = False
     reach_tol_m: float = 0.005
     reach_tol_rad: float = 0.02
     pd_joint_samples: int = 8
