@@ -75,7 +75,7 @@ def test_bad_input_is_named(check, dataset_grasp):
         check.check(world, pose[:6], joints)
 
 
-def test_mujoco_warnings_go_to_the_log_and_still_count(capfd, caplog):
+def test_mujoco_warnings_go_to_the_log_and_still_count(capfd, caplog, tmp_path, monkeypatch):
     import logging
 
     import mujoco
@@ -86,9 +86,11 @@ def test_mujoco_warnings_go_to_the_log_and_still_count(capfd, caplog):
                                            "</worldbody></mujoco>")
     data = mujoco.MjData(model)
     data.qvel[:] = 1e20  # diverges at the first step
+    monkeypatch.chdir(tmp_path)  # where MuJoCo's own handler would write MUJOCO_LOG.TXT
     with caplog.at_level(logging.DEBUG, logger="armaware_ros.sim.grasp_check"), mujoco_warnings_logged():
         mujoco.mj_step(model, data)
     assert "WARNING" not in "".join(capfd.readouterr())
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert any("QVEL" in r.getMessage() for r in caplog.records)
     assert data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number == 1  # what GraspWorld.unstable reads
     assert mujoco.get_mju_user_warning() is None  # MuJoCo's own printing restored

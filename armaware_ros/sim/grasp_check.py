@@ -21,8 +21,9 @@ qy, qz, qw]) and target hand joints. The check (parameters in config/grasp_check
 
 A simulation that diverges (MuJoCo's bad-qacc / qpos / qvel warnings, after which it
 silently resets the state) fails the grasp ("unstable"). MuJoCo's warning texts, which it
-prints to stdout, go to this module's logger at DEBUG during a check: they are counted in
-the verdict, and a benchmark printed hundreds of them between its progress lines.
+prints to stderr and appends to MUJOCO_LOG.TXT in the working directory, go to this module's
+logger at DEBUG during a check: they are counted in the verdict, and a benchmark printed
+hundreds of them between its progress lines (and grew that file by hundreds of kB).
 
 Deterministic: every check starts from mj_resetData and a fixed input, so the same input
 gives the same verdict.
