@@ -195,6 +195,14 @@ def test_obstacle_penetrations_name_the_parts_where_the_verdict_hits():
     hits_obstacle, _ = check.verdicts(q, hands)
     where = check.obstacle_penetrations(q, hands)
     assert [bool(w) for w in where] == hits_obstacle.tolist()
+    assert hits_obstacle.any() and not hits_obstacle.all()
+    # the pairs and depths are those of MuJoCo's contacts, deepest per pair
+    for qi, hi, w in zip(q, hands, where, strict=True):
+        check.world.set_configuration(qi, hi)
+        deep = [c for c in check.world.contacts() if c.distance < -check.obstacle_tolerance]
+        assert set(w) == {(c.robot_body, c.other) for c in deep}
+        if deep:
+            assert max(w.values()) == -min(c.distance for c in deep)
     ids = {o.id for o in scene.obstacles}
     bodies = {check.world.model.body(i).name for i in range(check.world.model.nbody)}
     for w in where:

@@ -78,12 +78,7 @@ class RobotCollisionCheck:
         obstacle, itself = np.zeros(len(arm_joints), dtype=bool), np.zeros(len(arm_joints), dtype=bool)
         where = []
         for i, (q, h) in enumerate(zip(arm_joints, hands, strict=True)):
-            self.world.set_configuration(q, h)
-            depth: dict[tuple[str, str], float] = {}
-            for c in self.world.contacts():
-                if c.distance < -self.obstacle_tolerance:
-                    key = (c.robot_body, c.other)
-                    depth[key] = max(depth.get(key, 0.0), -c.distance)
+            depth = self.world.penetrations(q, h, self.obstacle_tolerance)  # places the robot at q, h
             where.append(depth)
             obstacle[i] = bool(depth)
             itself[i] = bool(self._self_pairs())

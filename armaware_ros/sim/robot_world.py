@@ -217,8 +217,18 @@ class RobotWorld:
 
     def in_collision(self, q_arm, q_hand=None, tolerance: float = 0.0) -> bool:
         """True when the robot's collision meshes penetrate an obstacle deeper than `tolerance` (m)."""
+        return bool(self.penetrations(q_arm, q_hand, tolerance))
+
+    def penetrations(self, q_arm, q_hand=None, tolerance: float = 0.0) -> dict[tuple[str, str], float]:
+        """The robot placed at q_arm, q_hand -> {(robot body, obstacle id): deepest penetration (m)}
+        over the contacts deeper than `tolerance`; empty where in_collision is False."""
         self.set_configuration(q_arm, q_hand)
-        return any(c.distance < -tolerance for c in self.contacts())
+        depth: dict[tuple[str, str], float] = {}
+        for c in self.contacts():
+            if c.distance < -tolerance:
+                key = (c.robot_body, c.other)
+                depth[key] = max(depth.get(key, 0.0), -c.distance)
+        return depth
 
     def wrist_pose(self) -> np.ndarray:
         """4x4 pose of the hand's base frame in the current state."""
