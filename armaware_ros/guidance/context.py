@@ -231,14 +231,22 @@ class SamplingContext:
         """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
         return self.reach_ok(val) & (val.clearance > 0)
 
-    def _keeps_feasibility(self, x_new, q_new, x_old, q_old, lam) -> torch.Tensor:
-        """(B,) bool: the new version of each candidate does not turn a sphere / IK-feasible old one
-        infeasible (both judged in one evaluation)."""
+    def _keeps_feasibility(self, x_new, q_new, x_old, q_old, lam, poses=None, collides=None
+                           ) -> tuple[torch.Tensor, ArmValue]:
+        """Both versions of each of B candidates in one evaluation (poses: both versions' poses where
+        the caller has them) -> (keep (B,), the evaluation of the 2B): keep the new version unless it
+        turns a feasible old one infeasible, by the sphere / IK verdict, or with `collides` by the
+        IK verdict and that collision verdict. For tens of candidates the evaluation's cost is per call."""
         B = x_new.shape[0]
         both = self.evaluate(torch.cat([x_new, x_old]), lam.repeat(2), gradient=False, all_on=True,
-                             hand_joints=torch.cat([q_new, q_old]))
-        feasible = self.feasible(both)
-        return feasible[:B] | ~feasible[B:]
+                             hand_joints=torch.cat([q_new, q_old]), poses=poses)
+        if collides is None:
+            feasible = self.feasible(both)
+        else:
+            hands = torch.cat([q_new, q_old]).detach().double().cpu().numpy()
+            clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))
+            feasible = self.reach_ok(both) & clear
+        return feasible[:B] | ~feasible[B:], both
 
     def finish(self, method: str, x0: torch.Tensor, seed: int, history: dict | None = None,
                collides=None, after_fit=None) -> SampleResult:
@@ -267,7 +275,7 @@ class SamplingContext:
                 if o.refit_after_guidance:
                     x_re, q_re = fit(self.poses(x_fit))
                     if o.refit_keeps_feasibility:
-                        keep = self._keeps_feasibility(x_re, q_re, x_fit, q_fit, lam)
+                        keep, _ = self._keeps_feasibility(x_re, q_re, x_fit, q_fit, lam)
                         x_re = torch.where(keep[:, None], x_re, x_fit)
                         q_re = torch.where(keep[:, None], q_re, q_fit)
                     x_fit, q_fit = x_re, q_re
@@ -275,19 +283,11 @@ class SamplingContext:
             if o.fit_keeps_feasibility:
                 # The fit knows the cloud, not the scene: a backoff or a closing finger can reach an
                 # obstacle. Kept unless it turns a feasible grasp (IK verdict, and the sphere model's
-                # or `collides`) infeasible. Both versions in one evaluation: for tens of candidates
-                # its cost is per call.
+                # or `collides`) infeasible.
                 B = x0.shape[0]
-                both = self.evaluate(torch.cat([x_fit, x0]), lam.repeat(2), gradient=False, all_on=True,
-                                     hand_joints=torch.cat([q_fit, joints]), poses=torch.cat([X_fit, X]))
-                if collides is None:
-                    feasible = self.feasible(both)
-                else:
-                    hands = torch.cat([q_fit, joints]).detach().double().cpu().numpy()
-                    clear = ~torch.as_tensor(collides(both.q.detach().cpu().numpy(), hands))
-                    feasible = self.reach_ok(both) & clear
+                keep, both = self._keeps_feasibility(x_fit, q_fit, x0, joints, lam, poses=torch.cat([X_fit, X]),
+                                                     collides=collides)
                 val_fit, val_raw = _rows(both, slice(0, B)), _rows(both, slice(B, 2 * B))
-                keep = feasible[:B] | ~feasible[B:]
                 x0 = torch.where(keep[:, None], x_fit, x0)
                 joints = torch.where(keep[:, None], q_fit, joints)
                 X = torch.where(keep[:, None, None], X_fit, X)
