@@ -6,8 +6,8 @@ obstacle (docs/results.md, "Where the guided grasps still collide").
 
 The benchmark's objects, placements, clouds and seeds (seed 0), sampler defaults, 10 grasps per
 object, guided and RS. Colliding as the benchmark's CFR judges it (MuJoCo: the robot's own
-meshes penetrating an obstacle, armaware_ros.evaluation.judges.CollisionJudge;
-`RobotCollisionCheck.obstacle_penetrations` names the bodies). For each
+meshes penetrating an obstacle, armaware_ros.evaluation.judges.CollisionJudge's check;
+`RobotCollisionCheck.inspect` gives the verdict and names the bodies in one pass). For each
 colliding grasp: whether the hand, the arm or both penetrate, which part / obstacle pair
 penetrates deepest, and every pair in contact with its depth; beside them, how many of those
 grasps the sphere model called clear and how many grasps missed the reach check. Prints one
@@ -27,14 +27,14 @@ def method_row(cell, requests, method: str) -> dict:
     touching: dict[str, list[float]] = defaultdict(list)
     for req in requests:
         res = cell.sampler.sample(req.cloud, q_cur=cell.q_cur, num_candidates=10, seed=req.seed, method=method)
-        clear = cell.collision.collision_free(res.arm_joints, res.hand_joints)
-        counts["grasps"] += len(clear)
+        check = cell.collision.check
+        hits, _, penetrations = check.inspect(res.arm_joints, res.hand_joints)  # the CFR verdict's one pass
+        counts["grasps"] += len(hits)
         counts["unreachable"] += int((~res.reach_feasible).sum())
-        idx = np.nonzero(~clear)[0]
+        idx = np.nonzero(hits)[0]
         counts["colliding"] += len(idx)
         counts["colliding_but_spheres_clear"] += int(res.collision_free[idx].sum())
-        check = cell.collision.check
-        for where in check.obstacle_penetrations(res.arm_joints[idx], res.hand_joints[idx]):
+        for where in (penetrations[i] for i in idx):
             depth: dict[tuple[str, str], float] = {}
             for (body, obstacle), d in where.items():
                 key = (check.part(body), obstacle)
