@@ -82,6 +82,8 @@ guidance_after_fit: 5          # the UR5's: 6 (arms)
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
 # 0.99x RS; 12-15 % less eager throughput (docs/results.md, "Reach steps after the fit"). 0: off.
 reach_steps_after_fit: 0
+reach_stop_alternating: false  # with reach steps: a candidate whose q* goes back to the IK branch it left the step before
+                               # stops there (the UR5's: true, arms; docs/results.md, "Reach steps after the fit")
 refit_after_guidance: false     # fit the moved grasps once more (pilots: less FR, more GSR, docs/results.md)
 refit_keeps_feasibility: false  # with it: keep the refit only where it leaves a sphere / IK-feasible grasp feasible
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
@@ -110,3 +112,4 @@ arms:
     unguided_final_steps: 1
     guidance_after_fit: 6
     lambda_s: 0.25
+    reach_stop_alternating: true

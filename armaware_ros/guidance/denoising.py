@@ -102,10 +102,15 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     one), seconds in the middle of a request.
 
     Then up to `reach_steps_after_fit` more steps for the candidates the IK still does not reach:
-    a reach repair turns the hand round the object towards the arm. The reached ones that still
-    collide are left where they are: more steps for every infeasible candidate cost GSR
-    (docs/results.md, "Guidance after the fit"; restricted to the candidates the spheres call
-    clear, B gains half as much, "Reach steps after the fit"). With compile_constraints too these
+    a reach repair turns the hand round the object towards the arm. With reach_stop_alternating
+    (the UR5's setting) a candidate whose q* goes back to the IK branch it left at the step
+    before stops there: in S1 nearly all the UR5's unreached candidates do so from the second
+    step on, collide on both branches and never end feasible, while B's converge on one branch;
+    the Panda's alternate between q7 samples on their way too (docs/results.md, "Reach steps
+    after the fit"). The reached ones that still collide are left where they are: more steps
+    for every infeasible candidate cost GSR (docs/results.md, "Guidance after the fit";
+    restricted to the candidates the spheres call clear, B gains half as much, "Reach steps
+    after the fit"). With compile_constraints too these
     steps take only the candidates out of reach: at most a few per cent of the batch for up to
     tens of steps, where the whole batch cost 30 % of the compiled throughput; the first such
     batch size in a process compiles once more."""
@@ -113,9 +118,19 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
     rows = torch.arange(v.shape[0])
+    branches = torch.full((v.shape[0], 2), -1, dtype=torch.long)  # q*'s branch two and one steps before
     for k in range(o.guidance_after_fit + o.reach_steps_after_fit):
         value = ctx.evaluate(v[rows], lam[rows], gradient=True, hand_joints=hand_joints[rows])
-        active = ~ctx.feasible(value) if k < o.guidance_after_fit else ~ctx.reach_ok(value)
+        if k < o.guidance_after_fit:
+            active = ~ctx.feasible(value)
+        else:
+            active = ~ctx.reach_ok(value)
+            if o.reach_stop_alternating:
+                # q* back on the branch it left the step before: the steps turn the pose between two
+                # branches, neither of which they bring within reach; the candidate is left there
+                before = branches[rows]
+                active &= (value.branch != before[:, 0]) | (value.branch == before[:, 1])
+        branches[rows] = torch.stack([branches[rows, 1], value.branch], dim=1)
         if not active.any():
             break
         lam_rows = torch.where(active, lam[rows] + o.eta_lambda * value.f_c, lam[rows])

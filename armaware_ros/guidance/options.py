@@ -62,6 +62,7 @@ class SamplerOptions:
     fit_keeps_feasibility: bool = False
     guidance_after_fit: int = 5
     reach_steps_after_fit: int = 0
+    reach_stop_alternating: bool = False
     refit_after_guidance: bool = False
     refit_keeps_feasibility: bool = False
     reach_tol_m: float = 0.005
