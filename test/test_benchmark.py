@@ -7,6 +7,7 @@ import json
 import pytest
 
 from armaware_ros.evaluation.benchmark import main, parse_method_spec, split_methods
+from armaware_ros.evaluation.machine import machine_description, machine_tag
 
 
 def test_method_specs():
@@ -31,13 +32,25 @@ def test_two_object_run_writes_json_table_and_plot_and_resumes(tmp_path, capsys)
         m = report["methods"][label]
         assert set(("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")) <= set(m)
         assert 0 <= m["FR"] <= 100 and m["grasps"] == 8
-    assert (tmp_path / "bench_ur5_s2.md").read_text().count("| guided |") == 1
+    table = (tmp_path / "bench_ur5_s2.md").read_text()
+    assert table.count("| guided |") == 1
+    assert report["machines"] == {machine_tag(): 4}  # 2 objects x 2 methods, all from this machine
+    assert f"measured on: {machine_tag()}" in table
     assert (tmp_path / "bench_ur5_s2.png").stat().st_size > 1000
     assert len(list((tmp_path / "work").glob("object_*.json"))) == 2
     capsys.readouterr()
     assert main(args) == 0  # resumes: nothing left to compute
-    assert "[" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "[" not in err and "machines" not in err
     assert json.loads(out.read_text())["methods"] == report["methods"]
+    # a per-object result from another machine (a run resumed elsewhere) is named, with a warning
+    first = tmp_path / "work" / "object_0000.json"
+    cached = json.loads(first.read_text())
+    cached["rs"]["machine"] = "Other CPU, AVX512, 2 cores"
+    first.write_text(json.dumps(cached))
+    assert main(args) == 0
+    assert "mix per-object results from 2 machines" in capsys.readouterr().err
+    assert json.loads(out.read_text())["machines"] == {machine_tag(): 3, "Other CPU, AVX512, 2 cores": 1}
 
 
 def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):
@@ -69,6 +82,8 @@ def test_throughput_times_guided_options_and_leaves_out_the_defaults_gsr(tmp_pat
                             "--out", str(out)]) == 0
     report = json.loads(out.read_text())
     assert report["guided_options"] == {"guidance_iterations": 1}
+    assert report["machine"]["vector_isa"] == torch.backends.cpu.get_cpu_capability()
+    assert report["machine"]["torch"] == torch.__version__ and report["machine"]["cores"] >= 1
     ur5 = report["ur5"]
     assert ur5["grasps_per_s"] > 0 and ur5["rs_grasps_per_s"] > 0
     assert ur5["ms_per_successful_grasp"] is None and "gsr_source" not in ur5
@@ -96,3 +111,13 @@ def test_the_benchmark_gsr_applies_to_the_same_model_and_samples_only():
                                      "models/grasp_model.pt", bench)
     assert not benchmark_gsr_applies({}, "synthetic", bench)
     assert not benchmark_gsr_applies({}, "models/grasp_model.pt", {})
+
+
+def test_the_machine_is_described_by_what_decides_its_rounding():
+    import torch
+
+    d = machine_description()
+    assert set(d) == {"cpu", "cores", "vector_isa", "torch", "numpy", "mujoco"}
+    assert d["vector_isa"] == torch.backends.cpu.get_cpu_capability() and d["mujoco"]
+    assert machine_tag(d) == f"{d['cpu']}, {d['vector_isa']}, {d['cores']} cores"
+    assert machine_tag({"cpu": "X", "vector_isa": "AVX512", "cores": 16}) == "X, AVX512, 16 cores"

@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from armaware_ros.evaluation.machine import machine_tag
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_DIR = REPO_ROOT / "docs" / "results"
 IMAGES_DIR = REPO_ROOT / "docs" / "images"
@@ -236,6 +238,7 @@ def evaluate_object(task: dict) -> dict:
             "scores": res.scores.tolist(),
             "sample_s": sample_s,
             "timings": res.timings,
+            "machine": machine_tag(),
         }
     return out
 
@@ -302,6 +305,17 @@ def aggregate(results: list[dict], labels: list[str], joint_proximity: bool) -> 
     return methods
 
 
+def machines_of(results: list[dict], labels: list[str]) -> dict[str, int]:
+    """How many of the per-object results of `labels` each machine produced ('unrecorded' for
+    results from before the machine was recorded): a resumed benchmark can mix machines."""
+    counts: dict[str, int] = {}
+    for r in results:
+        for label in labels:
+            tag = r[label].get("machine", "unrecorded")
+            counts[tag] = counts.get(tag, 0) + 1
+    return dict(sorted(counts.items()))
+
+
 def _model_metadata(model: str) -> dict:
     """Dataset, training steps and objects of the weights (from the file), for the report."""
     if model == "synthetic":
@@ -313,10 +327,18 @@ def _model_metadata(model: str) -> dict:
     return {k: meta.get(k) for k in ("dataset_version", "steps", "train_objects", "train_grasps", "training_command")}
 
 
+def _machines_line(machines: dict | None) -> str:
+    if not machines:
+        return "unrecorded"
+    return "; ".join(f"{tag} ({n} object-method results)" if len(machines) > 1 else tag
+                     for tag, n in machines.items())
+
+
 def markdown_table(report: dict) -> str:
     lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
              f"`{report['command']}`", "",
              f"{report['objects']} objects x {report['grasps_per_object']} grasps, model: {report['model']}", "",
+             f"measured on: {_machines_line(report.get('machines'))}", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
              "| sphere/MuJoCo disagree | FR self-free | ms/grasp |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -429,8 +451,14 @@ def main(argv: list[str] | None = None) -> int:
         "model": model if model == "synthetic" else weights_label(model),
         "model_metadata": _model_metadata(model),
         "gsr": not args.no_gsr,
+        "machines": machines_of(results, labels),
         "methods": aggregate(results, labels, joint),
     }
+    if len(report["machines"]) > 1:
+        print(f"warning: these figures mix per-object results from {len(report['machines'])} machines "
+              f"{report['machines']}; machines with other vector ISAs round differently and some grasps go "
+              f"the other way (docs/results.md, \"Machines\"); a fresh --tag or --work reruns them all",
+              file=sys.stderr, flush=True)
     out = Path(args.out) if args.out else RESULTS_DIR / f"bench_{args.arm}_{short}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=2) + "\n")

@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from armaware_ros.evaluation.machine import machine_tag
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DOCS = REPO_ROOT / "docs"
 RESULTS = DOCS / "results"
@@ -23,11 +25,25 @@ def _fmt(x, digits=1):
     return "-" if x is None else f"{x:.{digits}f}"
 
 
+def _machines(report: dict) -> str:
+    """', measured on <machine>' (several where a resumed run mixed them); '' where unrecorded."""
+    machines = report.get("machines") or {}
+    if not machines:
+        return ""
+    if len(machines) == 1:
+        return f", measured on {next(iter(machines))}"
+    return ", measured on " + "; ".join(f"{tag} ({n} object-method results)" for tag, n in machines.items())
+
+
+def _machine(description: dict | None) -> str:
+    return f", measured on {machine_tag(description)}" if description else ""
+
+
 def bench_section(path: Path) -> list[str]:
     r = json.loads(path.read_text())
     lines = [f"### {r['arm']} in {r['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
              f"{r['objects']} test objects x {r['grasps_per_object']} grasps, model `{r['model']}`, "
-             f"execution check {'on' if r.get('gsr', True) else 'off'}.", "", f"`{r['command']}`", "",
+             f"execution check {'on' if r.get('gsr', True) else 'off'}{_machines(r)}.", "", f"`{r['command']}`", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | FR self-free "
              "| ms/grasp |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -78,7 +94,7 @@ def throughput_section(path: Path) -> list[str]:
     with_options = f", guided sampler with {options}" if options else ""
     lines = [f"### Throughput (`{path.relative_to(REPO_ROOT)}`)", "", f"`{t['command']}`", "",
              f"{t['candidates']} candidates, T_N = {t['steps']}, scene {t['scene']}, {t['threads']} torch thread(s), "
-             f"model `{t['model']}`{with_options}.", "",
+             f"model `{t['model']}`{with_options}{_machine(t.get('machine'))}.", "",
              "| Arm | guided grasps/s | RS grasps/s | guided ms / feasible | RS ms / feasible | "
              "guided ms / successful | RS ms / successful |", "|---|---|---|---|---|---|---|"]
     for arm in ("ur5", "panda"):

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from armaware_ros.evaluation.bench_scene import load_bench_scene
+from armaware_ros.evaluation.machine import machine_description
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # Sampler options that leave the samples as they are (to float rounding): the benchmark's GSR
@@ -128,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
     model, model_name = _model(args.weights, args.synthetic_model)
     report = {"command": "python -m armaware_ros.evaluation.throughput " + " ".join(map(shlex.quote, argv_list)),
               "model": model_name, "scene": load_bench_scene(args.scene).name, "candidates": args.candidates,
-              "steps": args.steps, "threads": args.threads, "guided_options": guided_options}
+              "steps": args.steps, "threads": args.threads, "guided_options": guided_options,
+              "machine": machine_description()}
     short = report["scene"].split("_")[0]
     for arm in args.arms.split(","):
         m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options,
