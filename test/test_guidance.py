@@ -470,12 +470,23 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     moved = ~np.isclose(after.wrist_poses, fit.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))
     assert moved.any() and not (moved & fit.feasible).any()
     assert after.feasible.sum() > fit.feasible.sum()
-    # a larger translation clip after the fit moves the same candidates further; the denoising and
-    # the feasible candidates it left are untouched
+    # the translation clip after the fit: a step turns the hand about the object's centroid, which
+    # keeps the wrist's distance from it, and translates it by at most the clip; so over the steps
+    # that distance changes by at most steps x clip (1 mm), and a larger clip moves it further.
+    # The denoising and the feasible candidates it left are untouched.
     wide = run("guided", max_step_m_after_fit=0.01)
     np.testing.assert_array_equal(wide.wrist_poses[fit.feasible], after.wrist_poses[fit.feasible])
-    shift = np.linalg.norm(wide.wrist_poses[:, :3, 3] - fit.wrist_poses[:, :3, 3], axis=1)
-    assert shift[moved].max() > np.linalg.norm(after.wrist_poses[:, :3, 3] - fit.wrist_poses[:, :3, 3], axis=1).max()
+    centroid = np.asarray(corridor_sampler.context(cloud, None, corridor_sampler.options).cond.normalizer.centroid)
+
+    def distance_change(res):
+        def distance(r):
+            return np.linalg.norm(r.wrist_poses[:, :3, 3] - centroid, axis=1)
+
+        return np.abs(distance(res) - distance(fit))
+
+    clip = corridor_sampler.options.translation_clip()
+    assert distance_change(after).max() <= steps * clip + 1e-9
+    assert distance_change(wide).max() > steps * clip
     refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
     assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
     # with refit_keeps_feasibility the refit is kept only where it leaves a feasible grasp feasible
