@@ -80,7 +80,8 @@ guidance_after_fit: 5          # the UR5's: 6 (arms)
 # Then up to this many more steps for the candidates the IK still does not reach (the reached ones
 # that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
-# 0.99x RS; 12-15 % less eager throughput (docs/results.md, "Reach steps after the fit"). 0: off.
+# 0.99x RS; eager throughput UR5 -6 % (with its stop below), Panda -15 to -19 % (docs/results.md,
+# "Reach steps after the fit"). 0: off.
 reach_steps_after_fit: 0
 reach_stop_alternating: false  # with reach steps: a candidate whose q* goes back to the IK branch it left the step before
                                # stops there (the UR5's: true, arms; docs/results.md, "Reach steps after the fit")
