@@ -164,6 +164,27 @@ def test_closed_form_gradient_matches_finite_differences(ur5):
     assert float(rel.median()) < 2e-4, rel
 
 
+def test_robot_spheres_are_the_sphere_model_the_evaluation_uses(ur5):
+    """ArmConstraints.robot_spheres (PD's projection differentiates it): its arm spheres give the
+    clearance arm_clearance gives, its hand spheres the one hand_clearance gives."""
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    gen = torch.Generator().manual_seed(5)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.4 * torch.randn(
+        16, 6, generator=gen, dtype=torch.float64)
+    hand = torch.rand(16, ur5.hand.dof, generator=gen, dtype=torch.float64) * 0.8
+    fk = ur5.fk(q)
+    centres, radii, frames = c.robot_spheres(fk, hand)
+    n_arm = ArmConstraints(ur5, c.scene, hand_spheres=False).robot_spheres(fk)[1].shape[0]
+    assert 0 < n_arm < radii.shape[0]
+    assert centres.shape == (16, radii.shape[0], 3) and frames.shape == radii.shape
+    assert (frames[n_arm:] == ur5.wrist_frame).all()
+    d = c.sphere_distance(centres) - radii
+    arm, _ = c.arm_clearance(type(fk)(fk.R[:, None], fk.p[:, None]))
+    torch.testing.assert_close(d[:, :n_arm].min(-1).values, arm[:, 0], atol=1e-5, rtol=0)
+    hand_d, _ = c.hand_clearance(ur5.wrist_pose(q), ur5.hand.sphere_centres(hand))
+    torch.testing.assert_close(d[:, n_arm:].min(-1).values, hand_d, atol=1e-5, rtol=0)
+
+
 def test_compiled_evaluation_matches_the_eager_one(ur5):
     """SamplerOptions.compile_constraints: the torch.compile'd evaluation gives the same q*, g
     and gradient (float64 throughout, the clearance kernel in float32 either way)."""

@@ -182,6 +182,23 @@ class ArmConstraints:
     def dof(self) -> int:
         return self.arm.dof
 
+    def robot_spheres(self, fk: FkResult, hand_joints: torch.Tensor | None = None
+                      ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The sphere model at configurations fk (batch M), for callers that differentiate it
+        themselves (PD's projection): centres (M, S, 3), radii (S,) and FK frames (S,) of the
+        moving arm spheres, then, with hand spheres, the hand's at hand_joints on the wrist frame."""
+        centres, radii, frames = [self._arm_centres(fk)], [self._radius.to(fk.p)], [self._frame]
+        if self.use_hand_spheres:
+            wf = self.arm.wrist_frame
+            local = self.arm.hand.sphere_centres(hand_joints, dtype=fk.p.dtype)
+            if local.dim() == 2:
+                local = local.expand(fk.p.shape[0], -1, -1)
+            R, p = fk.R[:, wf], fk.p[:, wf]
+            centres.append(local @ R.transpose(-1, -2) + p[:, None, :])
+            radii.append(self._hand_radius.to(fk.p))
+            frames.append(torch.full((local.shape[1],), wf, dtype=torch.long))
+        return torch.cat(centres, dim=1), torch.cat(radii), torch.cat(frames)
+
     def _arm_centres(self, fk: FkResult) -> torch.Tensor:
         """(..., S, 3) centres of the moving arm spheres, one matrix product per frame."""
         parts = []

@@ -27,7 +27,6 @@ import torch
 from armaware_ros.guidance.arm_value import rotation_log
 from armaware_ros.guidance.context import History, SamplingContext
 from armaware_ros.guidance.denoising import denoise, guidance_enabled
-from armaware_ros.kinematics.tree import FkResult
 
 PD_MARGIN_M = 0.01  # clearance the linearized collision constraint asks for
 
@@ -57,23 +56,6 @@ class _Projector:
         self.arm = self.c.arm
         self.o = ctx.options
 
-    def _spheres(self, fk: FkResult, hand_joints: torch.Tensor | None):
-        """Robot sphere centres (M, S, 3), radii (S,), frames (S,) of arm + hand (hand on the wrist frame)."""
-        arm, c = self.arm, self.c
-        centres = [c._arm_centres(fk)]
-        radii = [c._radius.to(fk.p)]
-        frames = [c._frame]
-        if c.use_hand_spheres:
-            wf = arm.wrist_frame
-            local = arm.hand.sphere_centres(hand_joints, dtype=fk.p.dtype)
-            if local.dim() == 2:
-                local = local.expand(fk.p.shape[0], -1, -1)
-            R, p = fk.R[:, wf], fk.p[:, wf]
-            centres.append(local @ R.transpose(-1, -2) + p[:, None, :])
-            radii.append(c._hand_radius.to(fk.p))
-            frames.append(torch.full((local.shape[1],), wf, dtype=torch.long))
-        return torch.cat(centres, dim=1), torch.cat(radii), torch.cat(frames)
-
     def losses(self, q: torch.Tensor, target: torch.Tensor, hand_joints) -> torch.Tensor:
         """f_c-like loss of q against target poses: alpha f_reach + (1 - alpha) f_colli."""
         fk = self.arm.fk(q)
@@ -81,7 +63,7 @@ class _Projector:
         e_p = target[:, :3, 3] - fk.p[:, wf]
         e_r = rotation_log(target[:, :3, :3] @ fk.R[:, wf].transpose(-1, -2))
         f_reach = 0.5 * ((e_p**2).sum(-1) + self.o.rotation_weight**2 * (e_r**2).sum(-1))
-        centres, radii, _ = self._spheres(fk, hand_joints)
+        centres, radii, _ = self.c.robot_spheres(fk, hand_joints)
         d = (self.c.sphere_distance(centres) - radii).min(-1).values
         f_colli = torch.nn.functional.softplus(-self.o.kappa * d) / self.o.kappa
         return self.o.alpha * f_reach + (1 - self.o.alpha) * f_colli
@@ -103,7 +85,7 @@ class _Projector:
             b = b + o.lambda_s * (q_cur.to(q) - q)
         dq = torch.linalg.solve(H, b.unsqueeze(-1)).squeeze(-1)
         if o.use_collision:
-            centres, radii, frames = self._spheres(fk, hand_joints)
+            centres, radii, frames = self.c.robot_spheres(fk, hand_joints)
             d_all = self.c.sphere_distance(centres) - radii
             d, s = d_all.min(-1)
             point = centres[torch.arange(M), s]
