@@ -41,6 +41,7 @@ from armaware_ros.compiled import SHORT_VECTORS, CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
+from armaware_ros.kinematics.spheres import SphereModel
 from armaware_ros.kinematics.tree import FkResult, mat_mat, rotate
 from armaware_ros.scene.scene import Scene
 
@@ -119,11 +120,11 @@ class ArmConstraints:
         moving = arm.tree.ancestors[arm.spheres.frame].any(dim=-1)
         keep = moving.nonzero().squeeze(-1)
         order = keep[torch.argsort(arm.spheres.frame[keep], stable=True)]  # grouped by frame
-        self._frame = arm.spheres.frame[order]
-        self._centre = arm.spheres.centre[order]
-        self._radius = arm.spheres.radius[order]
-        self._groups = [(int(f), (self._frame == f).nonzero().squeeze(-1)) for f in torch.unique(self._frame)]
-        self._subset = torch.stack([idx[self._radius[idx].argmax()] for _, idx in self._groups])
+        self._moving = SphereModel(arm.spheres.frame[order], arm.spheres.centre[order], arm.spheres.radius[order],
+                                   [arm.spheres.link_names[i] for i in order.tolist()])
+        self._frame, self._centre, self._radius = self._moving.frame, self._moving.centre, self._moving.radius
+        groups = [(self._frame == f).nonzero().squeeze(-1) for f in torch.unique(self._frame)]
+        self._subset = torch.stack([idx[self._radius[idx].argmax()] for idx in groups])
         self._kernel = ClearanceKernel()
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
@@ -187,7 +188,7 @@ class ArmConstraints:
         """The sphere model at configurations fk (batch M), for callers that differentiate it
         themselves (PD's projection): centres (M, S, 3), radii (S,) and FK frames (S,) of the
         moving arm spheres, then, with hand spheres, the hand's at hand_joints on the wrist frame."""
-        centres, radii, frames = [self._arm_centres(fk)], [self._radius.to(fk.p)], [self._frame]
+        centres, radii, frames = [self._moving.world_centres(fk)], [self._radius.to(fk.p)], [self._frame]
         if self.use_hand_spheres:
             wf = self.arm.wrist_frame
             local = self.arm.hand.sphere_centres(hand_joints, dtype=fk.p.dtype)
@@ -198,14 +199,6 @@ class ArmConstraints:
             radii.append(self._hand_radius.to(fk.p))
             frames.append(torch.full((local.shape[1],), wf, dtype=torch.long))
         return torch.cat(centres, dim=1), torch.cat(radii), torch.cat(frames)
-
-    def _arm_centres(self, fk: FkResult) -> torch.Tensor:
-        """(..., S, 3) centres of the moving arm spheres, one matrix product per frame."""
-        parts = []
-        for f, idx in self._groups:
-            local = self._centre[idx].to(fk.R)  # (S_f, 3)
-            parts.append(local @ fk.R[..., f, :, :].transpose(-1, -2) + fk.p[..., f, None, :])
-        return torch.cat(parts, dim=-2)
 
     def arm_clearance(self, fk: FkResult) -> tuple[torch.Tensor, torch.Tensor]:
         """fk with batch (B, K) -> smallest clearance over the moving arm spheres (B, K) and the
