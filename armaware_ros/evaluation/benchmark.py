@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armaware_ros.evaluation.machine import machine_tag
+from armaware_ros.evaluation.machine import machine_tag, machines_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_DIR = REPO_ROOT / "docs" / "results"
@@ -327,18 +327,11 @@ def _model_metadata(model: str) -> dict:
     return {k: meta.get(k) for k in ("dataset_version", "steps", "train_objects", "train_grasps", "training_command")}
 
 
-def _machines_line(machines: dict | None) -> str:
-    if not machines:
-        return "unrecorded"
-    return "; ".join(f"{tag} ({n} object-method results)" if len(machines) > 1 else tag
-                     for tag, n in machines.items())
-
-
 def markdown_table(report: dict) -> str:
     lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
              f"`{report['command']}`", "",
              f"{report['objects']} objects x {report['grasps_per_object']} grasps, model: {report['model']}", "",
-             f"measured on: {_machines_line(report.get('machines'))}", "",
+             f"measured on: {machines_text(report.get('machines')) or 'unrecorded'}", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
              "| sphere/MuJoCo disagree | FR self-free | ms/grasp |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -9,6 +9,7 @@ records the machine, and a benchmark whose per-object results come from more tha
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 from importlib import metadata
@@ -34,7 +35,13 @@ def _version(package: str) -> str | None:
 
 def machine_description() -> dict:
     """CPU model, logical cores, the vector ISA torch dispatches to, and the versions that decide
-    the figures' rounding (torch, numpy, mujoco)."""
+    the figures' rounding (torch, numpy, mujoco). Read once per process (a benchmark tags every
+    per-object result with it)."""
+    return dict(_description())
+
+
+@functools.cache
+def _description() -> dict:
     import torch
 
     return {
@@ -51,3 +58,13 @@ def machine_tag(description: dict | None = None) -> str:
     """One line for a per-object result: 'AMD EPYC, AVX2, 2 cores'."""
     d = description or machine_description()
     return f"{d['cpu']}, {d['vector_isa']}, {d['cores']} cores"
+
+
+def machines_text(machines: dict[str, int] | None) -> str | None:
+    """A benchmark's `machines` ({tag: object-method results}) in words: the tag, or each tag with
+    its count where a resumed run mixed them; None where unrecorded."""
+    if not machines:
+        return None
+    if len(machines) == 1:
+        return next(iter(machines))
+    return "; ".join(f"{tag} ({n} object-method results)" for tag, n in machines.items())

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from armaware_ros.evaluation.machine import machine_tag
+from armaware_ros.evaluation.machine import machine_tag, machines_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DOCS = REPO_ROOT / "docs"
@@ -26,13 +26,9 @@ def _fmt(x, digits=1):
 
 
 def _machines(report: dict) -> str:
-    """', measured on <machine>' (several where a resumed run mixed them); '' where unrecorded."""
-    machines = report.get("machines") or {}
-    if not machines:
-        return ""
-    if len(machines) == 1:
-        return f", measured on {next(iter(machines))}"
-    return ", measured on " + "; ".join(f"{tag} ({n} object-method results)" for tag, n in machines.items())
+    """', measured on <machine(s)>', or '' where unrecorded."""
+    text = machines_text(report.get("machines"))
+    return f", measured on {text}" if text else ""
 
 
 def _machine(description: dict | None) -> str:
