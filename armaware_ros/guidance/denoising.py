@@ -110,10 +110,9 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     after the fit"). The reached ones that still collide are left where they are: more steps
     for every infeasible candidate cost GSR (docs/results.md, "Guidance after the fit";
     restricted to the candidates the spheres call clear, B gains half as much, "Reach steps
-    after the fit"). With compile_constraints too these
-    steps take only the candidates out of reach: at most a few per cent of the batch for up to
-    tens of steps, where the whole batch cost 30 % of the compiled throughput; the first such
-    batch size in a process compiles once more."""
+    after the fit"). With compile_constraints too these steps take only the candidates out of
+    reach: at most a few per cent of the batch for up to tens of steps, where the whole batch cost
+    30 % of the compiled throughput; the first such batch size in a process compiles once more."""
     o = ctx.options
     v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
