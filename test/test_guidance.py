@@ -545,6 +545,34 @@ def test_reach_steps_after_the_fit_move_only_the_candidates_out_of_reach(ur5):
         run(reach_steps_after_fit=-1)
 
 
+def test_the_ur5s_reach_steps_stop_where_q_star_alternates(ur5):
+    """reach_stop_alternating (the UR5's setting): in the corridor, candidates out of reach whose q*
+    goes back and forth between two branches are left there; in B, where the reach steps converge
+    on one branch, it changes nothing; without reach steps it changes nothing either."""
+    def runs(scene, centre, **options):
+        sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, scene)
+        assert sampler.options.reach_stop_alternating  # config/sampler.yaml, arms: ur5
+        cloud = box_cloud(centre)
+
+        def run(**more):
+            return sampler.sample(cloud, num_candidates=32, seed=3, method="guided", options={**options, **more})
+
+        return run(), run(reach_stop_alternating=False)
+
+    def moved(a, b):
+        return ~np.isclose(a.wrist_poses, b.wrist_poses, rtol=0, atol=1e-12).all(axis=(1, 2))
+
+    without_steps, without_steps_off = runs("s1_corridor", (0.75, 0.0, 0.25), reach_steps_after_fit=0)
+    np.testing.assert_array_equal(without_steps.wrist_poses, without_steps_off.wrist_poses)
+    stop, go = runs("s1_corridor", (0.75, 0.0, 0.25), reach_steps_after_fit=30)
+    targets = ~without_steps.reach_feasible
+    assert moved(stop, go).any() and not (moved(stop, go) & ~targets).any()
+    assert stop.reach_feasible.sum() < go.reach_feasible.sum()
+    stop, go = runs("b_boundary", (0.88, 0.0, 0.25), reach_steps_after_fit=30)
+    np.testing.assert_array_equal(stop.wrist_poses, go.wrist_poses)
+    assert stop.reach_feasible.all()
+
+
 def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_sampler):
     from armaware_ros.sim.robot_collision import RobotCollisionCheck
 
