@@ -30,6 +30,13 @@ apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it 
                                #   xt = add the step to x_{t-1} as the paper's update does
 step_schedule: constant        # pose: constant | beta (each step times beta_t / 2, as the paper's update)
 guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated (and lambda_c updated) after each
+# Self-recurrence (Universal Guidance, Bansal et al. 2023): each guided denoising step is taken
+# self_recurrence more times, each from its own result re-noised to x_t with fresh noise, so that
+# the model predicts again from the pose the guidance moved. Within the first
+# self_recurrence_steps denoising steps (null: all guided steps). Each round costs a network call
+# and guidance_iterations evaluations more.
+self_recurrence: 0
+self_recurrence_steps: null
 # true: the further guidance iterations of a step evaluate g at the IK branch of the step's q*
 # only (Algorithm 1 picks q* once per step) instead of over the whole IK set: one configuration
 # per pose instead of 8 / 10. UR5, 1000 candidates, paired (bench/throughput_pair.py, thirteenth

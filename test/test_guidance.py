@@ -61,7 +61,8 @@ def test_options_defaults_overrides_and_errors():
         o.replace(gradient_at="noise")
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
-                     ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0)):
+                     ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0),
+                     ("self_recurrence", -1), ("self_recurrence_steps", -1)):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
     with pytest.raises(ValueError, match="max_step_rad_end"):
@@ -117,6 +118,28 @@ def test_guided_denoising_steps():
     assert [i for i in range(10) if o.replace(unguided_final_steps=2).guides_step(i)] == list(range(8))
     assert [i for i in range(10) if o.replace(guided_steps=3).guides_step(i)] == [0, 1, 2]
     assert not any(o.replace(guided_steps=9, unguided_final_steps=10).guides_step(i) for i in range(10))
+
+
+def test_self_recurrence_rounds_per_step():
+    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_final_steps=1, self_recurrence=2)
+    assert [o.recurrences(i) for i in range(10)] == [2] * 9 + [0]  # never at an unguided step
+    assert [o.replace(self_recurrence_steps=3).recurrences(i) for i in range(10)] == [2, 2, 2] + [0] * 7
+    assert not any(o.replace(self_recurrence=0).recurrences(i) for i in range(10))
+
+
+def test_self_recurrence_is_seeded_and_records_one_row_per_step(corridor_sampler):
+    """The re-noised rounds draw their noise from the request's seed: the same seed gives the
+    same grasps, and the history keeps one row per denoising step (the step's last round)."""
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = {"self_recurrence": 1}
+    a = corridor_sampler.sample(cloud, num_candidates=8, seed=4, options=opts, record_history=True)
+    b = corridor_sampler.sample(cloud, num_candidates=8, seed=4, options=opts)
+    np.testing.assert_array_equal(a.pose_vectors, b.pose_vectors)
+    assert a.history["f_colli"].shape == (10, 8)
+    base = corridor_sampler.sample(cloud, num_candidates=8, seed=4, options={"self_recurrence": 0})
+    off = corridor_sampler.sample(cloud, num_candidates=8, seed=4, options={"self_recurrence": 1,
+                                                                             "self_recurrence_steps": 0})
+    np.testing.assert_array_equal(base.pose_vectors, off.pose_vectors)
 
 
 def test_guided_sampling_that_guides_no_step_warns_once(corridor_sampler, caplog):
@@ -418,6 +441,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
     {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
+    {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

@@ -33,36 +33,59 @@ def guidance_enabled(options: SamplerOptions) -> bool:
     return options.use_reach or options.use_collision or options.use_joint
 
 
-def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool) -> tuple[torch.Tensor, dict]:
-    """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays."""
+def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool,
+            noise: torch.Generator | None = None) -> tuple[torch.Tensor, dict]:
+    """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays.
+    `noise` draws the fresh noise of the self-recurrence rounds (SamplerOptions.self_recurrence)."""
     o = ctx.options
     B = x.shape[0]
     lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
     history = History()
     for i, t in enumerate(ctx.sampler.timesteps):
-        with ctx.timer("network"):
-            out = ctx.sampler.denoise_step(ctx.cond, x, t)
-        x_prev = out.prev_sample.clone()
         guide = guided and o.guides_step(i)
-        if guide or record:
-            v = out.pred_original_sample if o.gradient_at == "x0" else x
-            value = ctx.evaluate(v, lam, gradient=guide)
-            grad = None
-            if guide:
-                lam = lam + o.eta_lambda * value.f_c
-                if o.guidance_space == "vector":
-                    grad = ctx.vector_gradient(value.gradient_with(lam), v)
-                    x_prev = x_prev - 0.5 * out.beta_t * grad.to(x_prev.dtype)
-                else:
-                    sched = 0.5 * out.beta_t if o.step_schedule == "beta" else 1.0
-                    move, lam = pose_guidance(ctx, v, value, lam, sched, i)
-                    grad = -move  # recorded as a descent direction
-                    gain = out.alpha_bar_prev**0.5 if o.apply_at == "x0" else 1.0
-                    x_prev = x_prev + gain * move.to(x_prev.dtype)
-            if record:
-                history.add(t, value, lam, grad)
+        x_prev, value, lam, grad, out = guided_step(ctx, x, t, i, lam, guide, record)
+        for _ in range(o.recurrences(i) if guide else 0):
+            x_prev, value, lam, grad, out = guided_step(ctx, renoise(x_prev, out.beta_t, noise), t, i, lam, guide,
+                                                        record)
+        if record:
+            history.add(t, value, lam, grad)
         x = x_prev
     return x, history.arrays() if record else {}
+
+
+def guided_step(ctx: SamplingContext, x: torch.Tensor, t: int, i: int, lam: torch.Tensor, guide: bool,
+                record: bool):
+    """One DDIM step from x_t at timestep t (index i), guided with `guide`: x_{t-1}, the value at
+    the evaluated pose (None when neither guided nor recorded), lambda_c after its update, the
+    recorded descent direction and the scheduler's step output."""
+    o = ctx.options
+    with ctx.timer("network"):
+        out = ctx.sampler.denoise_step(ctx.cond, x, t)
+    x_prev = out.prev_sample.clone()
+    value = grad = None
+    if guide or record:
+        v = out.pred_original_sample if o.gradient_at == "x0" else x
+        value = ctx.evaluate(v, lam, gradient=guide)
+        if guide:
+            lam = lam + o.eta_lambda * value.f_c
+            if o.guidance_space == "vector":
+                grad = ctx.vector_gradient(value.gradient_with(lam), v)
+                x_prev = x_prev - 0.5 * out.beta_t * grad.to(x_prev.dtype)
+            else:
+                sched = 0.5 * out.beta_t if o.step_schedule == "beta" else 1.0
+                move, lam = pose_guidance(ctx, v, value, lam, sched, i)
+                grad = -move  # recorded as a descent direction
+                gain = out.alpha_bar_prev**0.5 if o.apply_at == "x0" else 1.0
+                x_prev = x_prev + gain * move.to(x_prev.dtype)
+    return x_prev, value, lam, grad, out
+
+
+def renoise(x_prev: torch.Tensor, beta_t: float, noise: torch.Generator | None) -> torch.Tensor:
+    """x_t ~ q(x_t | x_{t-1}) over the whole (possibly skipped) jump, beta_t = 1 - abar_t / abar_prev:
+    the self-recurrence of Universal Guidance (Bansal et al. 2023). The model then predicts again
+    from the guided pose, with fresh noise, and can re-form the grasp where the guidance moved it."""
+    z = torch.randn(x_prev.shape, generator=noise, dtype=x_prev.dtype)
+    return (1.0 - beta_t) ** 0.5 * x_prev + beta_t**0.5 * z
 
 
 def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tensor, sched: float,

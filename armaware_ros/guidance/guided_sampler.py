@@ -56,6 +56,7 @@ log = logging.getLogger(__name__)
 
 METHODS = ("guided", "rs", "pd", "psr")
 ALIASES = {"rejection": "rs", "projected": "pd", "refine": "psr"}
+RECURRENCE_SEED = 7919  # offsets the self-recurrence noise's stream from the start noise's (same seed)
 
 
 def canonical_method(method: str) -> str:
@@ -130,7 +131,8 @@ class ArmAwareSampler:
         after_fit = None
         if method == "guided":
             _warn_if_no_step_is_guided(opts)
-            x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history)
+            noise = torch.Generator().manual_seed(int(seed) + RECURRENCE_SEED) if opts.self_recurrence else None
+            x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history, noise=noise)
             if (opts.guidance_after_fit or opts.reach_steps_after_fit) and guidance_enabled(opts):
                 after_fit = functools.partial(guidance_after_fit, ctx)
         elif method == "rs":

@@ -44,6 +44,8 @@ class SamplerOptions:
     guided_steps: int | None = None
     unguided_final_steps: int = 0
     guidance_iterations: int = 5
+    self_recurrence: int = 0
+    self_recurrence_steps: int | None = None
     branch_per_step: bool = False
     apply_at: str = "x0"
     lambda_c_init: float = 30.0
@@ -98,6 +100,9 @@ class SamplerOptions:
         need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
         need(self.unguided_final_steps >= 0, "unguided_final_steps", "must be >= 0")
         need(self.guidance_iterations >= 1, "guidance_iterations", "must be >= 1")
+        need(self.self_recurrence >= 0, "self_recurrence", "must be >= 0")
+        need(self.self_recurrence_steps is None or self.self_recurrence_steps >= 0, "self_recurrence_steps",
+             "must be >= 0 or null")
         need(self.apply_at in APPLY_AT, "apply_at", f"must be one of {APPLY_AT}")
         need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
         need(self.eta_lambda >= 0, "eta_lambda", "must be >= 0")
@@ -135,6 +140,14 @@ class SamplerOptions:
         within the first guided_steps and before the last unguided_final_steps."""
         return ((self.guided_steps is None or step < self.guided_steps)
                 and step < self.num_inference_steps - self.unguided_final_steps)
+
+    def recurrences(self, step: int) -> int:
+        """How many times guided denoising step `step` is taken again from a re-noised result
+        (self_recurrence within the first self_recurrence_steps, 0 at unguided steps)."""
+        limit = self.self_recurrence_steps
+        if not self.guides_step(step) or (limit is not None and step >= limit):
+            return 0
+        return self.self_recurrence
 
     def replace(self, **changes) -> SamplerOptions:
         _check_keys(changes, "override")
