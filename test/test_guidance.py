@@ -597,6 +597,46 @@ def test_the_ur5s_reach_steps_stop_where_q_star_alternates(ur5):
     assert stop.reach_feasible.all()
 
 
+def test_a_candidate_stopped_where_q_star_alternates_stays_stopped(ur5, monkeypatch):
+    """The reach steps keep at least two rows in the batch, so a stopped candidate can be evaluated
+    again unmoved; it must not then start again (its q* on one branch twice looked settled, and
+    two such candidates took turns for the rest of the 30 steps). Each candidate's evaluations
+    are told apart by its hand joints, which the steps after the fit hold."""
+    import armaware_ros.guidance.guided_sampler as guided_sampler
+    from armaware_ros.guidance.denoising import guidance_after_fit
+
+    calls = []
+
+    def traced(ctx, v, hand_joints):
+        evaluate = ctx.evaluate
+
+        def logged(vv, lam, **kw):
+            value = evaluate(vv, lam, **kw)
+            calls.append((kw["hand_joints"].clone(), vv.clone(), value.branch.clone(), ctx.reach_ok(value).clone()))
+            return value
+
+        ctx.evaluate = logged
+        return guidance_after_fit(ctx, v, hand_joints)
+
+    monkeypatch.setattr(guided_sampler, "guidance_after_fit", traced)
+    sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
+    steps = sampler.options.guidance_after_fit
+    sampler.sample(box_cloud((0.75, 0.0, 0.25)), num_candidates=32, seed=1, options={"reach_steps_after_fit": 30})
+    tracks: dict[tuple, list] = {}
+    for k, (joints, poses, branch, reached) in enumerate(calls):
+        for j, x, b, ok in zip(joints, poses, branch.tolist(), reached.tolist(), strict=True):
+            tracks.setdefault(tuple(j.tolist()), []).append((k, x, b, ok))
+    stops = 0
+    for track in tracks.values():
+        for i in range(2, len(track)):
+            (_, _, b0, _), (_, _, b1, _), (k, x, b, ok) = track[i - 2], track[i - 1], track[i]
+            if k >= steps and not ok and b == b0 and b != b1:  # stopped here: never moved again
+                stops += 1
+                assert all(torch.equal(later[1], x) for later in track[i + 1:])
+                break
+    assert stops > 0
+
+
 def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_sampler):
     from armaware_ros.sim.robot_collision import RobotCollisionCheck
 

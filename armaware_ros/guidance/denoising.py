@@ -141,6 +141,7 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
     rows = torch.arange(v.shape[0])
     branches = torch.full((v.shape[0], 2), -1, dtype=torch.long)  # q*'s branch two and one steps before
+    stopped = torch.zeros(v.shape[0], dtype=torch.bool)
     for k in range(o.guidance_after_fit + o.reach_steps_after_fit):
         value = ctx.evaluate(v[rows], lam[rows], gradient=True, hand_joints=hand_joints[rows])
         if k < o.guidance_after_fit:
@@ -149,9 +150,12 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
             active = ~ctx.reach_ok(value)
             if o.reach_stop_alternating:
                 # q* back on the branch it left the step before: the steps turn the pose between two
-                # branches, neither of which they bring within reach; the candidate is left there
+                # branches, neither of which they bring within reach; the candidate is left there for
+                # good (the batch keeps at least two rows, so a stopped row can be evaluated again,
+                # unmoved, and would otherwise look settled on one branch and start again)
                 before = branches[rows]
-                active &= (value.branch != before[:, 0]) | (value.branch == before[:, 1])
+                stopped[rows] |= active & (value.branch == before[:, 0]) & (value.branch != before[:, 1])
+                active &= ~stopped[rows]
         branches[rows] = torch.stack([branches[rows, 1], value.branch], dim=1)
         if not active.any():
             break
