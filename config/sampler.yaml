@@ -31,12 +31,15 @@ apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it 
 step_schedule: constant        # pose: constant | beta (each step times beta_t / 2, as the paper's update)
 guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated (and lambda_c updated) after each
 # Self-recurrence (Universal Guidance, Bansal et al. 2023): each guided denoising step is taken
-# self_recurrence more times, each from its own result re-noised to x_t with fresh noise, so that
-# the model predicts again from the pose the guidance moved. Within the first
-# self_recurrence_steps denoising steps (null: all guided steps). Each round costs a network call
-# and guidance_iterations evaluations more.
+# self_recurrence more times, each from its own result taken back to x_t, so that the model
+# predicts again from the pose the guidance moved; within the first self_recurrence_steps
+# denoising steps (null: all guided steps). self_recurrence_noise: fresh (q(x_t | x_{t-1}), new
+# noise) | predicted (DDIM inversion with the step's own predicted noise). Each round costs a
+# network call and guidance_iterations evaluations more. Off: at 10 steps every variant lost FR in
+# S1 (UR5, 40 objects: 71.2 % without, 50.0-65.2 with) and GSR in S2 (docs/results.md, "Self-recurrence").
 self_recurrence: 0
 self_recurrence_steps: null
+self_recurrence_noise: fresh
 # true: the further guidance iterations of a step evaluate g at the IK branch of the step's q*
 # only (Algorithm 1 picks q* once per step) instead of over the whole IK set: one configuration
 # per pose instead of 8 / 10. UR5, 1000 candidates, paired (bench/throughput_pair.py, thirteenth

@@ -62,7 +62,8 @@ def test_options_defaults_overrides_and_errors():
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
                      ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0),
-                     ("self_recurrence", -1), ("self_recurrence_steps", -1)):
+                     ("self_recurrence", -1), ("self_recurrence_steps", -1),
+                     ("self_recurrence_noise", "none")):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
     with pytest.raises(ValueError, match="max_step_rad_end"):
@@ -442,6 +443,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
     {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
+    {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))
@@ -654,3 +656,20 @@ def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_samp
     meshes = run(rule, check.collides)
     on_meshes = [res.reach_feasible & ~check.collides(res.arm_joints, res.hand_joints) for res in (raw, meshes)]
     assert on_meshes[1][on_meshes[0]].all() and on_meshes[1].sum() >= max(on_meshes[0].sum(), 1)
+
+
+def test_the_predicted_noise_recurrence_inverts_an_unguided_step(corridor_sampler):
+    """self_recurrence_noise = predicted takes x_{t-1} back to x_t with the step's own predicted
+    noise: an unmoved step comes back to where it started (the fresh-noise round does not)."""
+    from armaware_ros.guidance.denoising import renoise
+
+    sampler = corridor_sampler.grasp_sampler(10)
+    cond = sampler.prepare(box_cloud((0.59, 0.0, 0.25)))
+    x_t = sampler.initial_noise(8, 0)
+    for t in sampler.timesteps[:4]:
+        x_t = sampler.denoise_step(cond, x_t, t).prev_sample
+    t = sampler.timesteps[4]
+    out = sampler.denoise_step(cond, x_t, t)
+    np.testing.assert_allclose(renoise(out.prev_sample, out, None), x_t, atol=1e-5)
+    fresh = renoise(out.prev_sample, out, torch.Generator().manual_seed(0))
+    assert not np.allclose(fresh, x_t, atol=1e-2)

@@ -23,6 +23,7 @@ GUIDANCE_SPACE = ("vector", "pose")
 APPLY_AT = ("xt", "x0")
 STEP_SCHEDULE = ("beta", "constant")
 GUIDANCE_PIVOT = ("wrist", "object")
+RECURRENCE_NOISE = ("fresh", "predicted")
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ class SamplerOptions:
     guidance_iterations: int = 5
     self_recurrence: int = 0
     self_recurrence_steps: int | None = None
+    self_recurrence_noise: str = "fresh"
     branch_per_step: bool = False
     apply_at: str = "x0"
     lambda_c_init: float = 30.0
@@ -103,6 +105,8 @@ class SamplerOptions:
         need(self.self_recurrence >= 0, "self_recurrence", "must be >= 0")
         need(self.self_recurrence_steps is None or self.self_recurrence_steps >= 0, "self_recurrence_steps",
              "must be >= 0 or null")
+        need(self.self_recurrence_noise in RECURRENCE_NOISE, "self_recurrence_noise",
+             f"must be one of {RECURRENCE_NOISE}")
         need(self.apply_at in APPLY_AT, "apply_at", f"must be one of {APPLY_AT}")
         need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
         need(self.eta_lambda >= 0, "eta_lambda", "must be >= 0")
