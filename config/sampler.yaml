@@ -90,11 +90,12 @@ guidance_after_fit: 5          # the UR5's: 6 (arms)
 # Then up to this many more steps for the candidates the IK still does not reach (the reached ones
 # that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
-# 0.99x RS; eager throughput UR5 -6 % (with its stop below), Panda -15 to -19 % (docs/results.md,
-# "Reach steps after the fit"). 0: off.
-reach_steps_after_fit: 0
+# 0.99x RS; throughput: UR5 1-2 % (with its stop below, since the twenty-second session: the UR5's
+# default, 30), Panda -15 to -19 % (docs/results.md, "Reach steps after the fit"). Only with the
+# reach term on (use_reach). 0: off.
+reach_steps_after_fit: 0       # the UR5's: 30 (arms)
 reach_stop_alternating: false  # with reach steps: a candidate whose q* goes back to the IK branch it left the step before
-                               # stops there (the UR5's: true, arms; docs/results.md, "Reach steps after the fit")
+                               # stops there for good (the UR5's: true, arms; docs/results.md, "Reach steps after the fit")
 refit_after_guidance: false     # fit the moved grasps once more (pilots: less FR, more GSR, docs/results.md)
 refit_keeps_feasibility: false  # with it: keep the refit only where it leaves a sphere / IK-feasible grasp feasible
 # Feasibility verdicts of the sphere / IK model reported with every candidate.
@@ -115,6 +116,9 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # -> 68.0 / 60.2 / 85.6 % with GSR ratios to RS 1.01 / 0.91 / 0.96 and SR +3.6 to +12.9 points, R FR
 # 73.3 -> 84.5 %; B CFR 99.0 -> 95.6 %, S2 OSR 82.7 -> 80.0 %. 6 steps after the fit: at 7 S2's GSR
 # ratio is 0.89, at 5 B's CFR 94.3 %.
+# Since the twenty-second session the UR5 also takes up to 30 reach steps after those, with its stop
+# where q* alternates: B's RFR 97.9 -> 99.9 % (2.006x RS), S1-S3 and R FR within 0.8 points, at 1-2 %
+# of the throughput (220 objects, docs/results.md "Reach steps after the fit").
 # The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:
@@ -123,4 +127,5 @@ arms:
     unguided_final_steps: 1
     guidance_after_fit: 6
     lambda_s: 0.25
+    reach_steps_after_fit: 30
     reach_stop_alternating: true

@@ -599,6 +599,24 @@ def test_the_ur5s_reach_steps_stop_where_q_star_alternates(ur5):
     assert stop.reach_feasible.all()
 
 
+def test_the_ur5_takes_reach_steps_by_default_and_none_without_the_reach_term(ur5):
+    """config/sampler.yaml, arms: ur5: 30 reach steps after the fit; the "w/o reach" ablation
+    takes none (a reach repair without the reach term would only be more collision steps)."""
+    assert load_sampler_options(arm="ur5").reach_steps_after_fit == 30
+    assert load_sampler_options(arm="panda").reach_steps_after_fit == 0
+    sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
+    cloud = box_cloud((0.75, 0.0, 0.25))
+
+    def run(**options):
+        return sampler.sample(cloud, num_candidates=32, seed=3, options=options)
+
+    no_reach = run(use_reach=False)
+    np.testing.assert_array_equal(no_reach.wrist_poses, run(use_reach=False, reach_steps_after_fit=0).wrist_poses)
+    default, without = run(), run(reach_steps_after_fit=0)
+    assert not np.array_equal(default.wrist_poses, without.wrist_poses)
+    assert default.reach_feasible.sum() >= without.reach_feasible.sum()
+
+
 def test_a_candidate_stopped_where_q_star_alternates_stays_stopped(ur5, monkeypatch):
     """The reach steps keep at least two rows in the batch, so a stopped candidate can be evaluated
     again unmoved; it must not then start again (its q* on one branch twice looked settled, and

@@ -132,25 +132,27 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
     always does for the compiled helpers of the eager evaluation too (dynamo specializes size
     one), seconds in the middle of a request.
 
-    Then up to `reach_steps_after_fit` more steps for the candidates the IK still does not reach:
-    a reach repair turns the hand round the object towards the arm. With reach_stop_alternating
-    (the UR5's setting) a candidate whose q* goes back to the IK branch it left at the step
-    before stops there: in S1 nearly all the UR5's unreached candidates do so from the second
-    step on, collide on both branches and never end feasible, while B's converge on one branch;
-    the Panda's alternate between q7 samples on their way too (docs/results.md, "Reach steps
-    after the fit"). The reached ones that still collide are left where they are: more steps
-    for every infeasible candidate cost GSR (docs/results.md, "Guidance after the fit";
-    restricted to the candidates the spheres call clear, B gains half as much, "Reach steps
-    after the fit"). With compile_constraints too these steps take only the candidates out of
-    reach: at most a few per cent of the batch for up to tens of steps, where the whole batch cost
-    30 % of the compiled throughput; the first such batch size in a process compiles once more."""
+    Then up to `reach_steps_after_fit` more steps (the UR5's default: 30; none without the reach
+    term) for the candidates the IK still does not reach: a reach repair turns the hand round the
+    object towards the arm. With reach_stop_alternating (the UR5's setting) a candidate whose q*
+    goes back to the IK branch it left at the step before stops there for good: in S1 nearly all
+    the UR5's unreached candidates do so from the second step on, collide on both branches and
+    never end feasible, while B's converge on one branch; the Panda's alternate between q7
+    samples on their way too (docs/results.md, "Reach steps after the fit"). The reached ones
+    that still collide are left where they are: more steps for every infeasible candidate cost
+    GSR (docs/results.md, "Guidance after the fit"; restricted to the candidates the spheres call
+    clear, B gains half as much, "Reach steps after the fit"). With compile_constraints too these
+    steps take only the candidates out of reach: at most a few per cent of the batch for up to
+    tens of steps, where the whole batch cost 30 % of the compiled throughput; the first such
+    batch size in a process compiles once more."""
     o = ctx.options
     v = v.clone()
     lam = torch.full((v.shape[0],), o.lambda_c_init, dtype=torch.float64)
     rows = torch.arange(v.shape[0])
     branches = torch.full((v.shape[0], 2), -1, dtype=torch.long)  # q*'s branch two and one steps before
     stopped = torch.zeros(v.shape[0], dtype=torch.bool)
-    for k in range(o.guidance_after_fit + o.reach_steps_after_fit):
+    reach_steps = o.reach_steps_after_fit if o.use_reach else 0  # a reach repair needs the reach term
+    for k in range(o.guidance_after_fit + reach_steps):
         value = ctx.evaluate(v[rows], lam[rows], gradient=True, hand_joints=hand_joints[rows])
         if k < o.guidance_after_fit:
             active = ~ctx.feasible(value)
