@@ -43,9 +43,10 @@ if [[ "$PHASE" == fit_rule || "$PHASE" == all ]]; then
     --out "docs/results/bench_$1_$2_fit_rule.json"; done
 fi
 if [[ "$PHASE" == after_fit || "$PHASE" == all ]]; then
-  # Guidance after the cloud fit for the candidates the fit left infeasible (sphere / IK verdict).
+  # Guidance after the cloud fit for the candidates the fit left infeasible (sphere / IK verdict);
+  # the row without it takes no reach steps either (the UR5's default since the twenty-second session).
   for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --no-plot \
-    --methods 'guided[guidance_after_fit=0],rs,guided,guided[guidance_after_fit=10],guided[guidance_after_fit=20]' \
+    --methods 'guided[guidance_after_fit=0,reach_steps_after_fit=0],rs,guided,guided[guidance_after_fit=10],guided[guidance_after_fit=20]' \
     --out "docs/results/bench_$1_$2_after_fit.json"; done
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
