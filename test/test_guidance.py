@@ -679,7 +679,7 @@ def test_the_fit_rule_judges_collisions_by_the_verdict_it_is_given(corridor_samp
 def test_the_predicted_noise_recurrence_inverts_an_unguided_step(corridor_sampler):
     """self_recurrence_noise = predicted takes x_{t-1} back to x_t with the step's own predicted
     noise: an unmoved step comes back to where it started (the fresh-noise round does not)."""
-    from armaware_ros.guidance.denoising import renoise
+    from armaware_ros.guidance.denoising import invert_step, renoise
 
     sampler = corridor_sampler.grasp_sampler(10)
     cond = sampler.prepare(box_cloud((0.59, 0.0, 0.25)))
@@ -688,6 +688,6 @@ def test_the_predicted_noise_recurrence_inverts_an_unguided_step(corridor_sample
         x_t = sampler.denoise_step(cond, x_t, t).prev_sample
     t = sampler.timesteps[4]
     out = sampler.denoise_step(cond, x_t, t)
-    np.testing.assert_allclose(renoise(out.prev_sample, out, None), x_t, atol=1e-5)
-    fresh = renoise(out.prev_sample, out, torch.Generator().manual_seed(0))
+    np.testing.assert_allclose(invert_step(out.prev_sample, out), x_t, atol=1e-5)
+    fresh = renoise(out.prev_sample, out.beta_t, torch.Generator().manual_seed(0))
     assert not np.allclose(fresh, x_t, atol=1e-2)

@@ -36,7 +36,8 @@ def guidance_enabled(options: SamplerOptions) -> bool:
 def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool,
             noise: torch.Generator | None = None) -> tuple[torch.Tensor, dict]:
     """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays.
-    `noise` draws the fresh noise of the self-recurrence rounds (SamplerOptions.self_recurrence)."""
+    `noise` draws the fresh noise of the self-recurrence rounds (SamplerOptions.self_recurrence,
+    self_recurrence_noise fresh)."""
     o = ctx.options
     B = x.shape[0]
     lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
@@ -45,7 +46,8 @@ def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool,
         guide = guided and o.guides_step(i)
         x_prev, value, lam, grad, out = guided_step(ctx, x, t, i, lam, guide, record)
         for _ in range(o.recurrences(i) if guide else 0):
-            x_again = renoise(x_prev, out, noise if o.self_recurrence_noise == "fresh" else None)
+            fresh = o.self_recurrence_noise == "fresh"
+            x_again = renoise(x_prev, out.beta_t, noise) if fresh else invert_step(x_prev, out)
             x_prev, value, lam, grad, out = guided_step(ctx, x_again, t, i, lam, guide, record)
         if record:
             history.add(t, value, lam, grad)
@@ -80,18 +82,20 @@ def guided_step(ctx: SamplingContext, x: torch.Tensor, t: int, i: int, lam: torc
     return x_prev, value, lam, grad, out
 
 
-def renoise(x_prev: torch.Tensor, out, noise: torch.Generator | None) -> torch.Tensor:
-    """x_{t-1} back to x_t for a self-recurrence round. With a generator: x_t ~ q(x_t | x_{t-1})
-    over the whole (possibly skipped) jump with fresh noise, beta_t = 1 - abar_t / abar_prev, the
-    self-recurrence of Universal Guidance (Bansal et al. 2023). Without one: the DDIM inversion
-    with the step's own predicted noise, x_t' = sqrt(abar_t) x0_g + sqrt(1 - abar_t) eps_theta, x0_g
-    the guided x0 that x_{t-1} encodes, so that the model predicts again from the guided pose and
-    nothing else changes. At 10 steps the jumps' beta_t is 0.27-0.85: fresh noise of that size
+def renoise(x_prev: torch.Tensor, beta_t: float, noise: torch.Generator | None) -> torch.Tensor:
+    """x_{t-1} back to x_t with fresh noise, x_t ~ q(x_t | x_{t-1}) over the whole (possibly
+    skipped) jump, beta_t = 1 - abar_t / abar_prev: the self-recurrence of Universal Guidance
+    (Bansal et al. 2023). At 10 steps the jumps' beta_t is 0.27-0.85: fresh noise of that size
     mostly replaces what the guidance did."""
+    z = torch.randn(x_prev.shape, generator=noise, dtype=x_prev.dtype)
+    return (1.0 - beta_t) ** 0.5 * x_prev + beta_t**0.5 * z
+
+
+def invert_step(x_prev: torch.Tensor, out) -> torch.Tensor:
+    """x_{t-1} back to x_t by DDIM inversion with the step's own predicted noise,
+    x_t' = sqrt(abar_t) x0_g + sqrt(1 - abar_t) eps_theta, x0_g the guided x0 that x_{t-1} encodes:
+    the model predicts again from the guided pose and nothing else changes."""
     eps = out.pred_noise.to(x_prev.dtype)
-    if noise is not None:
-        z = torch.randn(x_prev.shape, generator=noise, dtype=x_prev.dtype)
-        return (1.0 - out.beta_t) ** 0.5 * x_prev + out.beta_t**0.5 * z
     x0_guided = (x_prev - (1.0 - out.alpha_bar_prev) ** 0.5 * eps) / out.alpha_bar_prev**0.5
     return out.alpha_bar_t**0.5 * x0_guided + (1.0 - out.alpha_bar_t) ** 0.5 * eps
 

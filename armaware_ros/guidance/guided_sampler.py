@@ -131,7 +131,8 @@ class ArmAwareSampler:
         after_fit = None
         if method == "guided":
             _warn_if_no_step_is_guided(opts)
-            noise = torch.Generator().manual_seed(int(seed) + RECURRENCE_SEED) if opts.self_recurrence else None
+            fresh = opts.self_recurrence and opts.self_recurrence_noise == "fresh"
+            noise = torch.Generator().manual_seed(int(seed) + RECURRENCE_SEED) if fresh else None
             x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history, noise=noise)
             if (opts.guidance_after_fit or opts.reach_steps_after_fit) and guidance_enabled(opts):
                 after_fit = functools.partial(guidance_after_fit, ctx)
