@@ -90,7 +90,7 @@ guidance_after_fit: 5          # the UR5's: 6 (arms)
 # Then up to this many more steps for the candidates the IK still does not reach (the reached ones
 # that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
-# 0.99x RS; throughput: UR5 1-2 % (with its stop below, since the twenty-second session: the UR5's
+# 0.99x RS; throughput: UR5 about 1 % compiled (with its stop below, since the twenty-second session: the UR5's
 # default, 30), Panda -15 to -19 % (docs/results.md, "Reach steps after the fit"). Only with the
 # reach term on (use_reach). 0: off.
 reach_steps_after_fit: 0       # the UR5's: 30 (arms)
@@ -117,8 +117,8 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # 73.3 -> 84.5 %; B CFR 99.0 -> 95.6 %, S2 OSR 82.7 -> 80.0 %. 6 steps after the fit: at 7 S2's GSR
 # ratio is 0.89, at 5 B's CFR 94.3 %.
 # Since the twenty-second session the UR5 also takes up to 30 reach steps after those, with its stop
-# where q* alternates: B's RFR 97.9 -> 99.9 % (2.006x RS), S1-S3 and R FR within 0.8 points, at 1-2 %
-# of the throughput (220 objects, docs/results.md "Reach steps after the fit").
+# where q* alternates: B's RFR 97.9 -> 99.9 % (2.006x RS), S1-S3 and R FR within 0.8 points, at about
+# 1 % of the compiled throughput (220 objects, docs/results.md "Reach steps after the fit").
 # The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:
