@@ -48,6 +48,15 @@ self_recurrence_noise: fresh
 # 536-670 grasps/s but FR 5-6 points lower (a Panda branch is a q7 sample). docs/results.md,
 # "Branch per step". Off by default.
 branch_per_step: false
+# Evaluator guidance (the paper's conclusion: "evaluator-based gradient guidance" to keep grasp
+# quality): the pose step descends g + w (-log P(success)) of the model's own grasp evaluator, at the
+# regressor's joints while denoising and the fitted ones after the fit (guidance/grasp_quality.py).
+# evaluator_guidance: w while denoising; evaluator_guidance_after_fit: w in the steps after the fit
+# (null: evaluator_guidance). Off: UR5, 40 objects, every weight tried (0.1 / 0.3 / 1) lost FR and
+# GSR in S1 and S2 (S1 71.2 / 48.1 -> 64.5 / 46.1 at 0.1), and with the constraints off it raised no
+# grasp's success in B (docs/results.md, "Evaluator guidance").
+evaluator_guidance: 0.0
+evaluator_guidance_after_fit: null
 guided_steps: null             # guide only the first N denoising steps (null: all)
 unguided_final_steps: 0        # (the UR5's: 1, arms) leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
 lambda_c_init: 30.0            # initial constraint weight lambda_c

@@ -374,6 +374,56 @@ def test_twist_to_vector_gradient_matches_finite_differences():
         assert torch.allclose(analytic[:, i], fd, atol=1e-6)
 
 
+def test_evaluator_twist_gradient_matches_finite_differences(corridor_sampler):
+    import copy
+
+    import torch.nn.functional as F
+
+    from armaware_ros.guidance.grasp_quality import evaluator_twist_gradient
+
+    evaluator = copy.deepcopy(corridor_sampler.model.evaluator).double()
+    gen = torch.Generator().manual_seed(3)
+    norm = PoseNormalizer(torch.tensor([0.6, 0.0, 0.25], dtype=torch.float64), 0.1)
+    v = torch.randn(6, 9, generator=gen, dtype=torch.float64)
+    joints = 0.3 * torch.rand(6, 16, generator=gen, dtype=torch.float64)
+    feature = torch.randn(1, evaluator.mlp[0].in_features - 25, generator=gen, dtype=torch.float64)
+
+    def loss(T):
+        return -F.logsigmoid(evaluator(norm.to_vector(T), joints, feature))
+
+    T0 = norm.to_matrix(v)
+    analytic = evaluator_twist_gradient(evaluator, v, joints, feature, norm)
+    assert analytic.dtype == torch.float64 and analytic.abs().max() > 1e-3
+    eps = 1e-6
+    for i in range(6):
+        xi = torch.zeros(6, 6, dtype=torch.float64)
+        xi[:, i] = eps
+        fd = (loss(_perturb(T0, xi)) - loss(_perturb(T0, -xi))) / (2 * eps)
+        assert torch.allclose(analytic[:, i], fd, atol=1e-5, rtol=1e-4), i
+
+
+def test_evaluator_guidance_alone_is_guidance(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    off = {"use_reach": False, "use_collision": False, "use_joint": False}
+    unguided = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=off)
+    rs = corridor_sampler.sample(cloud, num_candidates=16, seed=2, method="rs")
+    evaluator = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options={**off, "evaluator_guidance": 1.0})
+    assert np.array_equal(unguided.pose_vectors, rs.pose_vectors)
+    assert not np.allclose(evaluator.pose_vectors, unguided.pose_vectors)
+
+
+def test_evaluator_guidance_options():
+    o = load_sampler_options()
+    assert o.evaluator_guidance == 0.0 and o.evaluator_weight(after_fit=True) == 0.0
+    o = o.replace(evaluator_guidance=2.0)
+    assert o.evaluator_weight(after_fit=False) == 2.0 and o.evaluator_weight(after_fit=True) == 2.0
+    o = o.replace(evaluator_guidance_after_fit=5.0)
+    assert o.evaluator_weight(after_fit=False) == 2.0 and o.evaluator_weight(after_fit=True) == 5.0
+    for key in ("evaluator_guidance", "evaluator_guidance_after_fit"):
+        with pytest.raises(ValueError, match=key):
+            o.replace(**{key: -1.0})
+
+
 def test_pose_step_is_metric_clipped_per_part_and_pivots_about_the_object():
     gen = torch.Generator().manual_seed(3)
     norm = PoseNormalizer(torch.tensor([0.6, 0.0, 0.25], dtype=torch.float64), 0.1)
@@ -444,6 +494,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
+    {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

@@ -20,6 +20,7 @@ import torch
 
 from armaware_ros.compiled import CompiledFunction
 from armaware_ros.guidance.arm_value import ArmConstraints, ArmValue, CostWeights
+from armaware_ros.guidance.grasp_quality import evaluator_twist_gradient
 from armaware_ros.guidance.options import SamplerOptions
 from armaware_ros.guidance.pose_gradient import (
     clip_norm,
@@ -193,6 +194,20 @@ class SamplingContext:
             value.grad_soft_twist = value.grad_soft_twist * keep
             value.grad_twist = value.grad_twist * keep
         return value
+
+    def guidance_gradient(self, value: ArmValue, lam: torch.Tensor, v: torch.Tensor,
+                          hand_joints: torch.Tensor | None = None, after_fit: bool = False) -> torch.Tensor:
+        """The twist gradient the pose step descends at the poses of v: grad g with lambda_c = lam,
+        plus, with evaluator guidance, the weighted gradient of the evaluator's -log P(success) at
+        the hand joints (the regressor's where None; grasp_quality.py)."""
+        grad = value.gradient_with(lam)
+        weight = self.options.evaluator_weight(after_fit)
+        if weight > 0:
+            joints = self.hand_joints(v) if hand_joints is None else hand_joints
+            with self.timer("evaluator_guidance"):
+                grad = grad + weight * evaluator_twist_gradient(self.model.evaluator, v, joints, self.cond.feature,
+                                                                self.cond.normalizer).to(grad.dtype)
+        return grad
 
     def vector_gradient(self, grad_twist: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
         """Twist gradient at the poses of v -> clipped dg/dv (B, 9), with the optional projection."""

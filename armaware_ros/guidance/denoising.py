@@ -30,7 +30,9 @@ from armaware_ros.guidance.options import SamplerOptions
 
 
 def guidance_enabled(options: SamplerOptions) -> bool:
-    return options.use_reach or options.use_collision or options.use_joint
+    """Whether any guidance term is on: a constraint, or the evaluator's (evaluator_guidance)."""
+    evaluator = options.evaluator_weight(after_fit=False) > 0 or options.evaluator_weight(after_fit=True) > 0
+    return options.use_reach or options.use_collision or options.use_joint or evaluator
 
 
 def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool,
@@ -111,14 +113,14 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
     denoising step), otherwise over the whole IK set again. Returns the change of v and the
     updated lambda_c."""
     o = ctx.options
-    moved, grad_twist = v, value.gradient_with(lam)
+    moved, grad_twist = v, ctx.guidance_gradient(value, lam, v)
     branch = value.branch if o.branch_per_step else None
     for j in range(o.guidance_iterations):
         moved = moved + sched * ctx.pose_step(grad_twist, moved, step).to(v.dtype)
         if j < o.guidance_iterations - 1:
             val = ctx.evaluate(moved, lam, gradient=True, branch=branch)
             lam = lam + o.eta_lambda * val.f_c
-            grad_twist = val.gradient_with(lam)
+            grad_twist = ctx.guidance_gradient(val, lam, moved)
     return moved - v, lam
 
 
@@ -174,7 +176,8 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
         if not active.any():
             break
         lam_rows = torch.where(active, lam[rows] + o.eta_lambda * value.f_c, lam[rows])
-        step = ctx.pose_step(value.gradient_with(lam_rows), v[rows]).to(v.dtype)
+        grad = ctx.guidance_gradient(value, lam_rows, v[rows], hand_joints[rows], after_fit=True)
+        step = ctx.pose_step(grad, v[rows]).to(v.dtype)
         lam[rows] = lam_rows
         v[rows] = v[rows] + torch.where(active[:, None], step, torch.zeros_like(step))
         reaching_next = k + 1 >= o.guidance_after_fit

@@ -49,6 +49,8 @@ class SamplerOptions:
     self_recurrence_steps: int | None = None
     self_recurrence_noise: str = "fresh"
     branch_per_step: bool = False
+    evaluator_guidance: float = 0.0
+    evaluator_guidance_after_fit: float | None = None
     apply_at: str = "x0"
     lambda_c_init: float = 30.0
     eta_lambda: float = 300.0
@@ -107,6 +109,9 @@ class SamplerOptions:
              "must be >= 0 or null")
         need(self.self_recurrence_noise in RECURRENCE_NOISE, "self_recurrence_noise",
              f"must be one of {RECURRENCE_NOISE}")
+        need(self.evaluator_guidance >= 0, "evaluator_guidance", "must be >= 0")
+        need(self.evaluator_guidance_after_fit is None or self.evaluator_guidance_after_fit >= 0,
+             "evaluator_guidance_after_fit", "must be >= 0 or null")
         need(self.apply_at in APPLY_AT, "apply_at", f"must be one of {APPLY_AT}")
         need(self.lambda_c_init >= 0, "lambda_c_init", "must be >= 0")
         need(self.eta_lambda >= 0, "eta_lambda", "must be >= 0")
@@ -138,6 +143,13 @@ class SamplerOptions:
             return self.max_step_rad_end
         w = step / (self.num_inference_steps - 1)
         return (1 - w) * self.max_step_rad + w * self.max_step_rad_end
+
+    def evaluator_weight(self, after_fit: bool) -> float:
+        """The weight of the evaluator term in g: evaluator_guidance while denoising; after the fit
+        evaluator_guidance_after_fit where it is set."""
+        if after_fit and self.evaluator_guidance_after_fit is not None:
+            return self.evaluator_guidance_after_fit
+        return self.evaluator_guidance
 
     def guides_step(self, step: int) -> bool:
         """Whether denoising step `step` (0 = the first of num_inference_steps) is guided:

@@ -36,7 +36,8 @@ def twist_to_vector_gradient(grad_twist: torch.Tensor, v: torch.Tensor, normaliz
     return grad.detach()
 
 
-def _skew(r: torch.Tensor) -> torch.Tensor:
+def skew(r: torch.Tensor) -> torch.Tensor:
+    """[r]x (..., 3, 3): skew(r) @ u = r x u."""
     z = torch.zeros_like(r[..., 0])
     return torch.stack(
         [
@@ -58,7 +59,7 @@ def palm_point_nullspace(grad_twist: torch.Tensor, wrist: torch.Tensor, palm_poi
     r = c - wrist[:, :3, 3]
     B = grad_twist.shape[0]
     eye = torch.eye(3, dtype=grad_twist.dtype).expand(B, 3, 3)
-    A = torch.cat([eye, -_skew(r).to(grad_twist)], dim=-1)  # (B, 3, 6)
+    A = torch.cat([eye, -skew(r).to(grad_twist)], dim=-1)  # (B, 3, 6)
     AAt = A @ A.transpose(-1, -2)
     correction = A.transpose(-1, -2) @ torch.linalg.solve(AAt, (A @ grad_twist.unsqueeze(-1)))
     return grad_twist - correction.squeeze(-1)
