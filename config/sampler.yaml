@@ -48,6 +48,18 @@ self_recurrence_noise: fresh
 # 536-670 grasps/s but FR 5-6 points lower (a Panda branch is a q7 sample). docs/results.md,
 # "Branch per step". Off by default.
 branch_per_step: false
+# The start noise chosen from start_noise_choices draws per candidate (guided only; the paper's "improved
+# initial sampling", its future work): each draw is denoised start_noise_steps DDIM steps without guidance
+# (null: all, so x0_hat is the unguided sample) and the one with the lowest g is kept, then the guided
+# sampling starts from it (guidance/start_noise.py). 8 since the twenty-third session: 40 objects, FR
+# UR5 S1 71.2 -> 88.0 %, S2 58.2 -> 69.5, S3 89.0 -> 98.0, B 96.8 -> 98.8, R 84.5 -> 90.0 (AJP 0.77 ->
+# 0.56), Panda S1 34.2 -> 71.8, S4 37.5 -> 58.0, GSR within 0-5 points; RS with the same choice (the
+# control, baseline_start_noise_choices: 8) reaches S1 53.0 / S2 44.8 %. A 1000-candidate S1 request:
+# UR5 2.2 -> 2.9 s for 700 -> 906 sphere / IK-feasible, Panda 2.8 -> 3.8 s for 402 -> 735 (AVX2 machine;
+# docs/results.md, "Start noise choice"). 1: off.
+start_noise_choices: 8
+start_noise_steps: null
+baseline_start_noise_choices: 1   # the same for RS, PD and PSR: 1, plain RS as the paper's baseline
 # Evaluator guidance (the paper's conclusion: "evaluator-based gradient guidance" to keep grasp
 # quality): the pose step descends g + w (-log P(success)) of the model's own grasp evaluator, at the
 # regressor's joints while denoising and the fitted ones after the fit (guidance/grasp_quality.py).

@@ -22,6 +22,7 @@ from armaware_ros.guidance.pose_gradient import (
     twist_step_to_vector,
     twist_to_vector_gradient,
 )
+from armaware_ros.guidance.start_noise import choose_start_noise
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.model.normalization import PoseNormalizer
 from armaware_ros.scene.scene_file import load_scene
@@ -412,6 +413,48 @@ def test_evaluator_guidance_alone_is_guidance(corridor_sampler):
     assert not np.allclose(evaluator.pose_vectors, unguided.pose_vectors)
 
 
+def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
+    from armaware_ros.guidance.start_noise import START_NOISE_SEED
+
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_steps=2)
+    ctx = corridor_sampler.context(cloud, None, opts)
+    x_T = ctx.sampler.initial_noise(12, 5)
+    chosen = choose_start_noise(ctx, x_T, 5, 3)
+    choices = [x_T] + [ctx.sampler.initial_noise(12, 5 + START_NOISE_SEED + k) for k in (1, 2)]
+
+    def g(x):  # g at x0_hat after two unguided steps, as the choice judges it
+        for t in ctx.sampler.timesteps[:2]:
+            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+            x = out.prev_sample
+        return ctx.evaluate(out.pred_original_sample, torch.full((12,), opts.lambda_c_init, dtype=torch.float64),
+                            gradient=False).f
+
+    f = torch.stack([g(c) for c in choices])
+    best = f.argmin(dim=0)
+    assert torch.equal(chosen, torch.stack(choices)[best, torch.arange(12)])
+    assert len(set(best.tolist())) > 1  # not always the first
+    assert torch.equal(choose_start_noise(ctx, x_T, 5, 1), x_T)
+    assert opts.start_noise_choices_for("guided") == 3 and opts.start_noise_choices_for("rs") == 1
+    with pytest.raises(ValueError, match="start_noise_steps"):
+        opts.replace(start_noise_steps=11)
+    for key in ("start_noise_choices", "baseline_start_noise_choices"):
+        with pytest.raises(ValueError, match=key):
+            opts.replace(**{key: 0})
+
+
+def test_the_start_noise_choice_of_the_baselines_is_its_own_option(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    rs = corridor_sampler.sample(cloud, num_candidates=16, seed=2, method="rs")
+    guided_only = corridor_sampler.sample(cloud, num_candidates=16, seed=2, method="rs",
+                                          options={"start_noise_choices": 4})
+    chosen = corridor_sampler.sample(cloud, num_candidates=16, seed=2, method="rs",
+                                     options={"baseline_start_noise_choices": 4})
+    assert np.array_equal(rs.pose_vectors, guided_only.pose_vectors)
+    assert not np.allclose(rs.pose_vectors, chosen.pose_vectors)
+    assert chosen.f.mean() < rs.f.mean()  # chosen by g: lower on average over 16 candidates
+
+
 def test_evaluator_guidance_options():
     o = load_sampler_options()
     assert o.evaluator_guidance == 0.0 and o.evaluator_weight(after_fit=True) == 0.0
@@ -494,7 +537,8 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
-    {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0},
+    {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
+    {"start_noise_choices": 4, "start_noise_steps": 3},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))
@@ -607,8 +651,9 @@ def test_reach_steps_after_the_fit_move_only_the_candidates_out_of_reach(ur5):
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "b_boundary")
     cloud = box_cloud((0.8, 0.0, 0.25))
 
-    def run(**options):
-        return sampler.sample(cloud, num_candidates=32, seed=3, method="guided", options=options)
+    def run(**options):  # from the candidates' own start noise: the choice leaves none out of reach here
+        return sampler.sample(cloud, num_candidates=32, seed=3, method="guided",
+                              options={"start_noise_choices": 1, **options})
 
     before, after = run(reach_steps_after_fit=0), run(reach_steps_after_fit=30)
     targets = ~before.reach_feasible

@@ -135,13 +135,17 @@ def main(argv: list[str] | None = None) -> int:
                "arm": args.arm, "object": entry.id, "model": model_name, "candidates": args.candidates,
                "cloud_fit": args.fit, "scenes": {}}
     fit = {"fit_to_cloud": args.fit}
+    # The same start noise denoised with and without guidance: the guided sampler's start noise
+    # choice (start_noise_choices) would give it other start noises than RS's.
+    same_noise = {"start_noise_choices": 1}
     for scene_key in SCENES:
         bench = load_bench_scene(scene_key)
         placement, cloud, _ = benchmark.object_request(bench, entry, args.object, args.seed)
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)
         runs = {m: sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=args.seed, method=m,
-                                  options={**fit, **overrides} if m == "guided" else fit, record_history=True)
+                                  options={**fit, **same_noise, **overrides} if m == "guided" else fit,
+                                  record_history=True)
                 for m in ("guided", "rs")}
         curves = {m: loss_curves(r) for m, r in runs.items()}
         cases = representative_cases(runs["guided"].feasible, runs["rs"].feasible)

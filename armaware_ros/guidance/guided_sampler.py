@@ -46,6 +46,7 @@ from armaware_ros.guidance.context import SamplingContext, palm_point_of
 from armaware_ros.guidance.denoising import denoise, guidance_after_fit, guidance_enabled
 from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
 from armaware_ros.guidance.result import SampleResult
+from armaware_ros.guidance.start_noise import choose_start_noise
 from armaware_ros.kinematics.arm import ArmModel, load_arm
 from armaware_ros.model.grasp_model import GraspModel
 from armaware_ros.model.sampler import GraspSampler
@@ -127,7 +128,8 @@ class ArmAwareSampler:
             raise ValueError(f"num_candidates must be positive, got {num_candidates}")
         opts = self.options if options is None else _options(options, self.options)
         ctx = self.context(cloud_base, q_cur, opts)
-        x_T = ctx.sampler.initial_noise(num_candidates, seed)
+        x_T = choose_start_noise(ctx, ctx.sampler.initial_noise(num_candidates, seed), seed,
+                                 opts.start_noise_choices_for(method))
         after_fit = None
         if method == "guided":
             _warn_if_no_step_is_guided(opts)

@@ -49,6 +49,9 @@ class SamplerOptions:
     self_recurrence_steps: int | None = None
     self_recurrence_noise: str = "fresh"
     branch_per_step: bool = False
+    start_noise_choices: int = 1
+    start_noise_steps: int | None = None
+    baseline_start_noise_choices: int = 1
     evaluator_guidance: float = 0.0
     evaluator_guidance_after_fit: float | None = None
     apply_at: str = "x0"
@@ -109,6 +112,10 @@ class SamplerOptions:
              "must be >= 0 or null")
         need(self.self_recurrence_noise in RECURRENCE_NOISE, "self_recurrence_noise",
              f"must be one of {RECURRENCE_NOISE}")
+        need(self.start_noise_choices >= 1, "start_noise_choices", "must be >= 1")
+        need(self.baseline_start_noise_choices >= 1, "baseline_start_noise_choices", "must be >= 1")
+        need(self.start_noise_steps is None or 1 <= self.start_noise_steps <= self.num_inference_steps,
+             "start_noise_steps", "must lie in [1, num_inference_steps] or be null (all steps)")
         need(self.evaluator_guidance >= 0, "evaluator_guidance", "must be >= 0")
         need(self.evaluator_guidance_after_fit is None or self.evaluator_guidance_after_fit >= 0,
              "evaluator_guidance_after_fit", "must be >= 0 or null")
@@ -143,6 +150,12 @@ class SamplerOptions:
             return self.max_step_rad_end
         w = step / (self.num_inference_steps - 1)
         return (1 - w) * self.max_step_rad + w * self.max_step_rad_end
+
+    def start_noise_choices_for(self, method: str) -> int:
+        """How many start noises each candidate of `method` chooses from: start_noise_choices for
+        the guided sampler, baseline_start_noise_choices for RS, PD and PSR (the control for what
+        the choice alone buys; 1, plain RS, by default)."""
+        return self.start_noise_choices if method == "guided" else self.baseline_start_noise_choices
 
     def evaluator_weight(self, after_fit: bool) -> float:
         """The weight of the evaluator term in g: evaluator_guidance while denoising; after the fit

@@ -80,6 +80,8 @@ PARAMETERS = {
                                     "< 0: sampler.yaml's, 0: none", -1, 100)),
     "reach_steps_after_fit": (-1, _int("further guidance steps after those for the candidates still out of reach; "
                                        "< 0: sampler.yaml's, 0: none", -1, 100)),
+    "start_noise_choices": (-1, _int("start noises each guided candidate chooses from, by g of its unguided sample; "
+                                     "< 1: sampler.yaml's, 1: its own only", -1, 64)),
     "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
                                          "candidates; compiled during the warm-up (minutes)")),
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
@@ -156,6 +158,7 @@ class GraspServer(Node):
                 "guidance_iterations": int(self._p("guidance_iterations")),
                 "guidance_after_fit": int(self._p("guidance_after_fit")),
                 "reach_steps_after_fit": int(self._p("reach_steps_after_fit")),
+                "start_noise_choices": int(self._p("start_noise_choices")),
                 "compile_constraints": bool(self._p("compile_constraints")),
                 "fit_to_cloud": bool(self._p("fit_to_cloud")),
                 "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),

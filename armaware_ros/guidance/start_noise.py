@@ -1,0 +1,40 @@
+"""The start noise chosen from several: the paper's "improved initial sampling" (Sec. V, future work).
+
+The guidance is local: it turns near-feasible samples into feasible ones, and a start noise whose
+grasp the scene forbids from every nearby approach stays infeasible. With K > 1 choices
+(options.start_noise_choices for the guided sampler, baseline_start_noise_choices for RS, PD and
+PSR) each candidate draws K start noises (the first is the one it draws without the option),
+denoises them `start_noise_steps` DDIM steps without guidance (network calls only; null: all of
+them, so that x0_hat is the unguided sample itself) and keeps the one whose x0_hat has the lowest g
+(the constraints the options switch on, lambda_c = lambda_c_init, joint proximity with q_cur):
+one constraint evaluation of K x B poses. The method then starts from the kept noise as it would
+from its own. RS with the same choice is the control for what the choice alone buys.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from armaware_ros.guidance.context import SamplingContext
+
+START_NOISE_SEED = 104729  # offsets the further start noises' streams from the first's (same seed)
+
+
+def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: int) -> torch.Tensor:
+    """x_T (B, 9), the candidates' own start noise -> (B, 9), each row the best of `choices` start
+    noises by g at x0_hat after options.start_noise_steps steps (x_T itself for choices 1)."""
+    o = ctx.options
+    K, B = choices, x_T.shape[0]
+    if K <= 1:
+        return x_T
+    others = [ctx.sampler.initial_noise(B, int(seed) + START_NOISE_SEED + k) for k in range(1, K)]
+    x = torch.cat([x_T, *others])  # (K B, 9): choice k of candidate b at row k B + b
+    with ctx.timer("start_noise"):
+        for t in ctx.sampler.timesteps[: o.start_noise_steps or len(ctx.sampler.timesteps)]:
+            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+            x = out.prev_sample
+        lam = torch.full((K * B,), o.lambda_c_init, dtype=torch.float64)
+        value = ctx.evaluate(out.pred_original_sample, lam, gradient=False)
+    f = torch.nan_to_num(value.f, nan=float("inf")).reshape(K, B)
+    best = f.argmin(dim=0)
+    return torch.cat([x_T[None], torch.stack(others)])[best, torch.arange(B)]
