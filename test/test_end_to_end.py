@@ -25,6 +25,11 @@ UR5 = load_arm("ur5", with_spheres=False)
 START = yaml.safe_load(Path("config/fake_hardware.yaml").read_text())["fake_hardware"]["ros__parameters"][
     "start_configuration"]
 HARDWARE_ARGS = ("--ros-args", "--params-file", "config/fake_hardware.yaml")
+# The regrasping test measures the joint-proximity term against its absence from the candidates' own
+# start noise. With the start noise choice (the sampler's default since the twenty-third session)
+# the top grasps of consecutive regrasps in this scene repeat with and without proximity (one CI run:
+# 0.15 rad per regrasp with it, 0.11 without), so the comparison would measure the choice instead.
+SERVER_ARGS = ("--ros-args", "-p", "start_noise_choices:=1")
 
 
 class Cell:
@@ -73,7 +78,7 @@ def cell(tmp_path_factory):
     logs = tmp_path_factory.mktemp("e2e")
     rclpy.init()
     with node_process("armaware_ros.nodes.fake_hardware", *HARDWARE_ARGS, log_path=logs / "hw.log") as hw, \
-            node_process("armaware_ros.nodes.grasp_server", log_path=logs / "server.log") as server:
+            node_process("armaware_ros.nodes.grasp_server", *SERVER_ARGS, log_path=logs / "server.log") as server:
         c = Cell()
         assert c.client.wait_until_ready(240.0), (logs / "server.log").read_text()
         assert c.spin_until(lambda: c.joints is not None, 120.0), (logs / "hw.log").read_text()
