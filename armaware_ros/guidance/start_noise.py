@@ -28,7 +28,8 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
     if K <= 1:
         return x_T
     others = [ctx.sampler.initial_noise(B, int(seed) + START_NOISE_SEED + k) for k in range(1, K)]
-    x = torch.cat([x_T, *others])  # (K B, 9): choice k of candidate b at row k B + b
+    noises = torch.stack([x_T, *others])  # (K, B, 9): choice k of candidate b
+    x = noises.reshape(K * B, -1)
     with ctx.timer("start_noise"):
         for t in ctx.sampler.timesteps[: o.start_noise_steps or len(ctx.sampler.timesteps)]:
             out = ctx.sampler.denoise_step(ctx.cond, x, t)
@@ -37,4 +38,4 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
         value = ctx.evaluate(out.pred_original_sample, lam, gradient=False)
     f = torch.nan_to_num(value.f, nan=float("inf")).reshape(K, B)
     best = f.argmin(dim=0)
-    return torch.cat([x_T[None], torch.stack(others)])[best, torch.arange(B)]
+    return noises[best, torch.arange(B)]
