@@ -53,7 +53,7 @@ branch_per_step: false
 # (null: all, so x0_hat is the unguided sample) and the one with the lowest g is kept, then the guided
 # sampling starts from it (guidance/start_noise.py). 8 since the twenty-third session: 40 objects, FR
 # UR5 S1 71.2 -> 88.0 %, S2 58.2 -> 69.5, S3 89.0 -> 98.0, B 96.8 -> 98.8, R 84.5 -> 90.0 (AJP 0.77 ->
-# 0.56), Panda S1 34.2 -> 71.8, S4 37.5 -> 58.0, GSR within 0-5 points; RS with the same choice (the
+# 0.56), Panda S1 34.2 -> 71.8, S4 37.5 -> 58.0, GSR within 5.4 points; RS with the same choice (the
 # control, baseline_start_noise_choices: 8) reaches S1 53.0 / S2 44.8 %. A 1000-candidate S1 request:
 # UR5 2.2 -> 2.9 s for 700 -> 906 sphere / IK-feasible, Panda 2.8 -> 3.8 s for 402 -> 735 (AVX2 machine;
 # docs/results.md, "Start noise choice"). 1: off.
