@@ -136,12 +136,14 @@ class GraspPipeline:
     def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
                  lambda_s: float = -1.0, guidance_iterations: int = -1, guidance_after_fit: int = -1,
                  reach_steps_after_fit: int = -1, start_noise_choices: int = -1,
+                 start_noise_pool: str = "", start_noise_evaluator: float = -1.0,
                  compile_constraints: bool | None = None,
                  fit_to_cloud: bool | None = None, fit_keeps_feasibility: bool | None = None,
                  collision_check: str = "meshes") -> RankedGrasps:
         """Ranked grasps for one request. lambda_c, lambda_s, guidance_after_fit, reach_steps_after_fit < 0
-        and guidance_iterations, start_noise_choices < 1 (and compile_constraints, fit_to_cloud,
-        fit_keeps_feasibility None) keep the sampler options' values. collision_check: "meshes" or
+        and guidance_iterations, start_noise_choices < 1, start_noise_evaluator < 0, an empty
+        start_noise_pool (and compile_constraints, fit_to_cloud, fit_keeps_feasibility None) keep the
+        sampler options' values. collision_check: "meshes" or
         "spheres", the scene verdict of feasibility (module docstring)."""
         if collision_check not in COLLISION_CHECKS:
             raise ValueError(f"collision_check must be one of {COLLISION_CHECKS}, got '{collision_check}'")
@@ -160,6 +162,10 @@ class GraspPipeline:
             overrides["reach_steps_after_fit"] = int(reach_steps_after_fit)
         if start_noise_choices >= 1:
             overrides["start_noise_choices"] = int(start_noise_choices)
+        if start_noise_pool:  # SamplerOptions rejects an unknown one, naming it
+            overrides["start_noise_pool"] = str(start_noise_pool)
+        if start_noise_evaluator >= 0:
+            overrides["start_noise_evaluator"] = float(start_noise_evaluator)
         if compile_constraints is not None:
             overrides["compile_constraints"] = bool(compile_constraints)
         if fit_to_cloud is not None:

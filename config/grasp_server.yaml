@@ -22,6 +22,8 @@ grasp_server:
     guidance_after_fit: -1       # < 0: take guidance_after_fit from the sampler config (UR5 6, Panda 5); 0: off (docs/service.md)
     reach_steps_after_fit: -1    # < 0: from the sampler config; then more steps for those still out of reach
     start_noise_choices: -1      # < 1: from the sampler config (8); start noises each guided candidate chooses from
+    start_noise_pool: ""         # empty: from the sampler config (shared); shared | candidate
+    start_noise_evaluator: -1.0  # < 0: from the sampler config (0.05); the evaluator's weight in the choice's score
     compile_constraints: false   # true: torch.compile the constraint evaluation (2-3x faster at 40 candidates;
                                  #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     fit_to_cloud: true           # fit each grasp to the cloud before it is judged (armaware_ros.model.cloud_fit)

@@ -59,6 +59,18 @@ branch_per_step: false
 # docs/results.md, "Start noise choice"). 1: off.
 start_noise_choices: 8
 start_noise_steps: null
+# shared: the K x B draws of a request are one pool and its B candidates start from the pool's B best
+# (a candidate's draws may all be kept, another's none); candidate: each keeps the best of its own K.
+# shared since the twenty-fourth session, at the same cost: 40 objects, FR UR5 S1 88.0 -> 90.75 %,
+# S2 69.5 -> 72.5, S3 98.0 -> 97.0, B 98.75 -> 98.25, R 90.0 -> 91.75, Panda S1 71.75 -> 76.0, S4 58.0 ->
+# 66.0 (docs/results.md, "Start noise choice").
+start_noise_pool: shared
+# The choice's score adds w (-log P(success)) of the model's own grasp evaluator at the unguided sample
+# (its regressor's joints) to g: a zero-order use of the evaluator, where its gradient ("Evaluator
+# guidance" below) lost FR and GSR. 0.05 since the twenty-fourth session, 220 objects, UR5 FR / GSR / OSR
+# S1 88.7 / 49.7 / 90.5 -> 88.6 / 51.1 / 91.4, S2 74.7 / 49.5 / 86.4 -> 73.3 / 53.1 / 88.6, S3 94.6 /
+# 49.5 / 88.2 -> 94.5 / 52.1 / 90.0; 0.15 raises GSR further (S3 54.5) at 1-4 points of FR. 0: g alone.
+start_noise_evaluator: 0.05
 baseline_start_noise_choices: 1   # the same for RS, PD and PSR: 1, plain RS as the paper's baseline
 # Evaluator guidance (the paper's conclusion: "evaluator-based gradient guidance" to keep grasp
 # quality): the pose step descends g + w (-log P(success)) of the model's own grasp evaluator, at the

@@ -405,7 +405,8 @@ def test_evaluator_twist_gradient_matches_finite_differences(corridor_sampler):
 
 def test_evaluator_guidance_alone_is_guidance(corridor_sampler):
     cloud = box_cloud((0.59, 0.0, 0.25))
-    off = {"use_reach": False, "use_collision": False, "use_joint": False}
+    # one start noise: the choice scores by the evaluator too, so it would pick other noises than RS's
+    off = {"use_reach": False, "use_collision": False, "use_joint": False, "start_noise_choices": 1}
     unguided = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=off)
     rs = corridor_sampler.sample(cloud, num_candidates=16, seed=2, method="rs")
     evaluator = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options={**off, "evaluator_guidance": 1.0})
@@ -417,7 +418,8 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
     from armaware_ros.guidance.start_noise import START_NOISE_SEED
 
     cloud = box_cloud((0.59, 0.0, 0.25))
-    opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_steps=2)
+    opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_steps=2, start_noise_pool="candidate",
+                                            start_noise_evaluator=0.0)
     ctx = corridor_sampler.context(cloud, None, opts)
     x_T = ctx.sampler.initial_noise(12, 5)
     chosen = choose_start_noise(ctx, x_T, 5, 3)
@@ -441,6 +443,59 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
     for key in ("start_noise_choices", "baseline_start_noise_choices"):
         with pytest.raises(ValueError, match=key):
             opts.replace(**{key: 0})
+
+
+def _judged_draws(ctx, x_T, seed: int, K: int):
+    """The K x B draws of choose_start_noise and, of their unguided samples, g (lambda_c 30) and the
+    evaluator's -log P(success), recomputed as the choice judges them."""
+    import torch.nn.functional as F
+
+    from armaware_ros.guidance.start_noise import START_NOISE_SEED
+
+    B = x_T.shape[0]
+    draws = torch.cat([x_T] + [ctx.sampler.initial_noise(B, seed + START_NOISE_SEED + k) for k in range(1, K)])
+    x = draws
+    for t in ctx.sampler.timesteps:
+        out = ctx.sampler.denoise_step(ctx.cond, x, t)
+        x = out.prev_sample
+    x0 = out.pred_original_sample
+    joints = ctx.hand_joints(x0)
+    f = ctx.evaluate(x0, torch.full((K * B,), 30.0, dtype=torch.float64), gradient=False, hand_joints=joints).f
+    nlp = -F.logsigmoid(ctx.model.evaluator(x0, joints, ctx.cond.feature)).double()
+    return draws, f, nlp
+
+
+def test_a_shared_start_noise_pool_keeps_the_lowest_g_of_all_draws(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    per_candidate = corridor_sampler.options.replace(start_noise_choices=3, start_noise_pool="candidate",
+                                                     start_noise_evaluator=0.0, lambda_c_init=30.0)
+    shared = per_candidate.replace(start_noise_pool="shared")
+    ctx = corridor_sampler.context(cloud, None, shared)
+    x_T = ctx.sampler.initial_noise(12, 5)
+    draws, f, _ = _judged_draws(ctx, x_T, 5, 3)
+    order = torch.argsort(f, stable=True)[:12]
+    chosen = choose_start_noise(ctx, x_T, 5, 3)
+    assert torch.equal(chosen, draws[order])
+    assert (order >= 12).any() and len(set((order % 12).tolist())) < 12  # some candidates' draws kept twice
+    own = choose_start_noise(corridor_sampler.context(cloud, None, per_candidate), x_T, 5, 3)
+    rows = [int(torch.nonzero((draws == r).all(dim=1))[0]) for r in own]
+    assert f[order].sum() <= f[rows].sum()
+    with pytest.raises(ValueError, match="start_noise_pool"):
+        shared.replace(start_noise_pool="global")
+
+
+def test_the_start_noise_evaluator_adds_its_weighted_minus_log_p_to_g(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_pool="shared",
+                                            start_noise_evaluator=0.5, lambda_c_init=30.0)
+    ctx = corridor_sampler.context(cloud, None, opts)
+    x_T = ctx.sampler.initial_noise(12, 5)
+    draws, f, nlp = _judged_draws(ctx, x_T, 5, 3)
+    chosen = choose_start_noise(ctx, x_T, 5, 3)
+    assert torch.equal(chosen, draws[torch.argsort(f + 0.5 * nlp, stable=True)[:12]])
+    assert not torch.equal(chosen, draws[torch.argsort(f, stable=True)[:12]])
+    with pytest.raises(ValueError, match="start_noise_evaluator"):
+        opts.replace(start_noise_evaluator=-0.1)
 
 
 def test_the_start_noise_choice_of_the_baselines_is_its_own_option(corridor_sampler):
@@ -538,7 +593,8 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
     {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
-    {"start_noise_choices": 4, "start_noise_steps": 3},
+    {"start_noise_choices": 4, "start_noise_steps": 3}, {"start_noise_choices": 4, "start_noise_pool": "shared"},
+    {"start_noise_choices": 4, "start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

@@ -72,9 +72,10 @@ def test_a_folded_q_star_gets_another_branch_of_the_same_wrist_pose(corridor_pip
     check = pipe.collision_check(pipe._file_scene)
     # Joint proximity to a configuration in another wrist branch pulls some candidates into folds
     # that the sphere model calls feasible (seed 5: one of 40 at the UR5's sixteenth-session defaults;
-    # seed 1, used before, has none at lambda_s 0.25).
+    # seed 1, used before, has none at lambda_s 0.25). The candidates' own start noises: with the
+    # shared start noise pool (twenty-fourth session) none of this request's 40 is folded.
     res = sampler.sample(box_cloud((0.6, 0.0, 0.26)), q_cur=AWAY, num_candidates=40, seed=5,
-                         options={"use_joint": True})
+                         options={"use_joint": True, "start_noise_choices": 1})
     rows = res.feasible & check.self_colliding(res.arm_joints, res.hand_joints)
     assert rows.any()
     before = res.arm_joints.copy()
@@ -121,6 +122,15 @@ def test_no_feasible_grasp_has_the_robot_in_the_scene_or_in_itself(corridor_pipe
             assert result.collision_counts is None
         if result.num_colliding_total:
             assert f"{result.num_colliding_total} reached with the robot in the scene" in result.infeasibility_summary()
+
+
+def test_the_start_noise_choice_is_set_per_request(corridor_pipeline):
+    request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=2)
+    default = corridor_pipeline.generate(request).wrist_poses
+    for change in ({"start_noise_pool": "candidate"}, {"start_noise_evaluator": 0.0}):
+        assert not np.array_equal(corridor_pipeline.generate(request, **change).wrist_poses, default), change
+    with pytest.raises(ValueError, match="start_noise_pool"):
+        corridor_pipeline.generate(request, start_noise_pool="global")
 
 
 def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):

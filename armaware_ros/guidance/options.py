@@ -24,6 +24,7 @@ APPLY_AT = ("xt", "x0")
 STEP_SCHEDULE = ("beta", "constant")
 GUIDANCE_PIVOT = ("wrist", "object")
 RECURRENCE_NOISE = ("fresh", "predicted")
+START_NOISE_POOL = ("candidate", "shared")
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,8 @@ class SamplerOptions:
     branch_per_step: bool = False
     start_noise_choices: int = 1
     start_noise_steps: int | None = None
+    start_noise_pool: str = "candidate"
+    start_noise_evaluator: float = 0.0
     baseline_start_noise_choices: int = 1
     evaluator_guidance: float = 0.0
     evaluator_guidance_after_fit: float | None = None
@@ -114,6 +117,8 @@ class SamplerOptions:
              f"must be one of {RECURRENCE_NOISE}")
         need(self.start_noise_choices >= 1, "start_noise_choices", "must be >= 1")
         need(self.baseline_start_noise_choices >= 1, "baseline_start_noise_choices", "must be >= 1")
+        need(self.start_noise_evaluator >= 0, "start_noise_evaluator", "must be >= 0")
+        need(self.start_noise_pool in START_NOISE_POOL, "start_noise_pool", f"must be one of {START_NOISE_POOL}")
         need(self.start_noise_steps is None or 1 <= self.start_noise_steps <= self.num_inference_steps,
              "start_noise_steps", "must lie in [1, num_inference_steps] or be null (all steps)")
         need(self.evaluator_guidance >= 0, "evaluator_guidance", "must be >= 0")

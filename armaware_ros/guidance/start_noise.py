@@ -6,14 +6,22 @@ grasp the scene forbids from every nearby approach stays infeasible. With K > 1 
 PSR) each candidate draws K start noises (the first is the one it draws without the option),
 denoises them `start_noise_steps` DDIM steps without guidance (network calls only; null: all of
 them, so that x0_hat is the unguided sample itself) and keeps the one whose x0_hat has the lowest g
-(the constraints the options switch on, lambda_c = lambda_c_init, joint proximity with q_cur):
-one constraint evaluation of K x B poses. The method then starts from the kept noise as it would
-from its own. RS with the same choice is the control for what the choice alone buys.
+(the constraints the options switch on, lambda_c = lambda_c_init, joint proximity with q_cur),
+plus start_noise_evaluator w times -log P(success) of the model's grasp evaluator at the
+regressor's joints where w > 0: one constraint evaluation (and one evaluator call) of K x B
+poses. The method then starts from the kept noise as it would from its own. RS with the same
+choice is the control for what the choice alone buys.
+
+start_noise_pool "candidate": each candidate keeps the best of its own K draws. "shared": the K x B
+draws are one pool and the B candidates start from its B best (lowest score first), so that a request
+whose few feasible unguided samples fall to some candidates' draws keeps all of them: for the same
+cost, a lower sum of g than the per-candidate choice, and draws of one candidate may all be kept.
 """
 
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 
 from armaware_ros.guidance.context import SamplingContext
 
@@ -21,8 +29,10 @@ START_NOISE_SEED = 104729  # offsets the further start noises' streams from the 
 
 
 def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: int) -> torch.Tensor:
-    """x_T (B, 9), the candidates' own start noise -> (B, 9), each row the best of `choices` start
-    noises by g at x0_hat after options.start_noise_steps steps (x_T itself for choices 1)."""
+    """x_T (B, 9), the candidates' own start noise -> (B, 9): per candidate the best of its `choices`
+    start noises by the score at x0_hat after options.start_noise_steps steps, or with
+    start_noise_pool "shared" the B best of all choices x B, lowest score first (x_T itself for
+    choices 1)."""
     o = ctx.options
     K, B = choices, x_T.shape[0]
     if K <= 1:
@@ -34,8 +44,16 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
         for t in ctx.sampler.timesteps[: o.start_noise_steps or len(ctx.sampler.timesteps)]:
             out = ctx.sampler.denoise_step(ctx.cond, x, t)
             x = out.prev_sample
+        x0 = out.pred_original_sample
+        joints = ctx.hand_joints(x0) if o.start_noise_evaluator > 0 else None
         lam = torch.full((K * B,), o.lambda_c_init, dtype=torch.float64)
-        value = ctx.evaluate(out.pred_original_sample, lam, gradient=False)
-    f = torch.nan_to_num(value.f, nan=float("inf")).reshape(K, B)
-    best = f.argmin(dim=0)
+        value = ctx.evaluate(x0, lam, gradient=False, hand_joints=joints)
+        f = torch.nan_to_num(value.f, nan=float("inf"))
+        if o.start_noise_evaluator > 0:  # + w (-log P(success)) of the model's evaluator at the same joints
+            with torch.inference_mode():
+                logit = ctx.model.evaluator(x0, joints, ctx.cond.feature)
+            f = f - o.start_noise_evaluator * F.logsigmoid(logit).to(f.dtype)
+    if o.start_noise_pool == "shared":  # stable: among equal g, the candidates' own draws first
+        return noises.reshape(K * B, -1)[torch.argsort(f, stable=True)[:B]]
+    best = f.reshape(K, B).argmin(dim=0)
     return noises[best, torch.arange(B)]

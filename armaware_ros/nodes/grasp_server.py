@@ -28,6 +28,7 @@ from visualization_msgs.msg import MarkerArray
 
 from armaware_ros.cloud_checks import CloudError, check_object_cloud
 from armaware_ros.grasp_request import COLLISION_CHECKS, METHODS, GraspRequest
+from armaware_ros.guidance.options import START_NOISE_POOL
 from armaware_ros.ros.conversions import MessageValueError, joint_positions, transform_to_matrix
 from armaware_ros.ros.grasp_msgs import to_grasp_msgs
 from armaware_ros.ros.marker_msgs import to_marker_array
@@ -82,6 +83,10 @@ PARAMETERS = {
                                        "< 0: sampler.yaml's, 0: none", -1, 100)),
     "start_noise_choices": (-1, _int("start noises each guided candidate chooses from, by g of its unguided sample; "
                                      "< 1: sampler.yaml's, 1: its own only", -1, 64)),
+    "start_noise_pool": ("", _text("how the start noises are kept: shared (the request's best go to its candidates) or "
+                                   "candidate (each keeps the best of its own); empty: sampler.yaml's")),
+    "start_noise_evaluator": (-1.0, _float("weight of the grasp evaluator's -log P(success) in the start noise "
+                                           "choice's score; < 0: sampler.yaml's, 0: g alone", -1.0, 100.0)),
     "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
                                          "candidates; compiled during the warm-up (minutes)")),
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
@@ -159,6 +164,8 @@ class GraspServer(Node):
                 "guidance_after_fit": int(self._p("guidance_after_fit")),
                 "reach_steps_after_fit": int(self._p("reach_steps_after_fit")),
                 "start_noise_choices": int(self._p("start_noise_choices")),
+                "start_noise_pool": str(self._p("start_noise_pool")),
+                "start_noise_evaluator": float(self._p("start_noise_evaluator")),
                 "compile_constraints": bool(self._p("compile_constraints")),
                 "fit_to_cloud": bool(self._p("fit_to_cloud")),
                 "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),
@@ -169,6 +176,9 @@ class GraspServer(Node):
             if p.name == "collision_check" and p.value not in COLLISION_CHECKS:
                 return SetParametersResult(successful=False,
                                            reason=f"collision_check must be one of {COLLISION_CHECKS}, got '{p.value}'")
+            if p.name == "start_noise_pool" and p.value and p.value not in START_NOISE_POOL:
+                return SetParametersResult(successful=False, reason=f"start_noise_pool must be empty or one of "
+                                                                    f"{START_NOISE_POOL}, got '{p.value}'")
             if p.name == "method" and p.value not in METHODS:
                 return SetParametersResult(successful=False, reason=f"method must be one of {METHODS}, got '{p.value}'")
             if p.name == "num_grasps" and "num_candidates" not in [q.name for q in params] \
