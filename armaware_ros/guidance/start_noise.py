@@ -53,7 +53,7 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
             with torch.inference_mode():
                 logit = ctx.model.evaluator(x0, joints, ctx.cond.feature)
             f = f - o.start_noise_evaluator * F.logsigmoid(logit).to(f.dtype)
-    if o.start_noise_pool == "shared":  # stable: among equal g, the candidates' own draws first
+    if o.start_noise_pool == "shared":  # stable: among equal scores, the candidates' own draws first
         return noises.reshape(K * B, -1)[torch.argsort(f, stable=True)[:B]]
     best = f.reshape(K, B).argmin(dim=0)
     return noises[best, torch.arange(B)]
