@@ -119,7 +119,7 @@ fit_keeps_feasibility: false
 # the fit is scene-blind and undid part of the guidance. 5 from the 220-object runs of 0 / 5 / 10 / 20
 # (docs/results.md, "Guidance after the fit"): UR5 FR S1-S3 38.6 / 36.7 / 39.2 -> 46.9 / 46.9 / 54.0 %
 # with every GSR ratio to RS >= 0.9 (10 and 20 raise FR further and take S3's below). 0: off.
-guidance_after_fit: 5          # the UR5's: 6 (arms)
+guidance_after_fit: 5          # the UR5's: 20 (arms)
 # Then up to this many more steps for the candidates the IK still does not reach (the reached ones
 # that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
@@ -148,7 +148,10 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # session's UR5 settings (max_step_rad 0.5 and the top level's): S1 / S2 / S3 FR 49.2 / 50.2 / 62.9
 # -> 68.0 / 60.2 / 85.6 % with GSR ratios to RS 1.01 / 0.91 / 0.96 and SR +3.6 to +12.9 points, R FR
 # 73.3 -> 84.5 %; B CFR 99.0 -> 95.6 %, S2 OSR 82.7 -> 80.0 %. 6 steps after the fit: at 7 S2's GSR
-# ratio is 0.89, at 5 B's CFR 94.3 %.
+# ratio is 0.89, at 5 B's CFR 94.3 %. 20 since the twenty-fourth session: with the start noise choice
+# scoring by the evaluator, GSR has room to give (220 objects: S1 / S2 / S3 FR 88.55 / 73.3 / 94.5 ->
+# 93.2 / 86.05 / 98.6 %, GSR ratios to RS 1.11 / 1.06 / 1.01 -> 1.07 / 0.96 / 0.99, S2's 85 % met; B CFR
+# 97.1 -> 99.95 %, R FR 88.3 -> 98.5 % (docs/results.md, "A shared pool, and the evaluator in the choice").
 # Since the twenty-second session the UR5 also takes up to 30 reach steps after those, with its stop
 # where q* alternates: B's RFR 97.9 -> 99.9 % (2.006x RS), S1-S3 and R FR within 0.8 points, at about
 # 1 % of the compiled throughput (220 objects, docs/results.md "Reach steps after the fit").
@@ -158,7 +161,7 @@ arms:
     guidance_length: 0.05
     max_step_rad: 2.0
     unguided_final_steps: 1
-    guidance_after_fit: 6
+    guidance_after_fit: 20
     lambda_s: 0.25
     reach_steps_after_fit: 30
     reach_stop_alternating: true

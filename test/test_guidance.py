@@ -75,10 +75,10 @@ def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
     def arm_keys(o):
         return (o.guidance_length, o.max_step_rad, o.unguided_final_steps, o.guidance_after_fit, o.lambda_s)
 
-    assert arm_keys(load_sampler_options(arm="ur5")) == (0.05, 2.0, 1, 6, 0.25)  # config/sampler.yaml, arms.ur5
+    assert arm_keys(load_sampler_options(arm="ur5")) == (0.05, 2.0, 1, 20, 0.25)  # config/sampler.yaml, arms.ur5
     assert arm_keys(load_sampler_options(arm="panda")) == arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0)
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
-    assert arm_keys(sampler.options) == (0.05, 2.0, 1, 6, 0.25)
+    assert arm_keys(sampler.options) == (0.05, 2.0, 1, 20, 0.25)
     cloud = box_cloud((0.59, 0.0, 0.25))
     base = sampler.sample(cloud, num_candidates=8, seed=1)
     # a dict of overrides starts from the sampler's per-arm options, not from the file's top level
@@ -671,8 +671,10 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     # the translation clip after the fit: a step turns the hand about the object's centroid, which
     # keeps the wrist's distance from it, and translates it by at most the clip; so over the steps
     # that distance changes by at most steps x clip (1 mm), and a larger clip moves it further.
-    # The denoising and the feasible candidates it left are untouched.
-    wide = run("guided", max_step_m_after_fit=0.01)
+    # The denoising and the feasible candidates it left are untouched. Over 6 steps: with the UR5's
+    # 20 most candidates are feasible before a 10 mm clip has moved them 20 mm.
+    six = run("guided", guidance_after_fit=6)
+    wide = run("guided", guidance_after_fit=6, max_step_m_after_fit=0.01)
     np.testing.assert_array_equal(wide.wrist_poses[fit.feasible], after.wrist_poses[fit.feasible])
     centroid = np.asarray(corridor_sampler.context(cloud, None, corridor_sampler.options).cond.normalizer.centroid)
 
@@ -684,7 +686,8 @@ def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
 
     clip = corridor_sampler.options.translation_clip()
     assert distance_change(after).max() <= steps * clip + 1e-9
-    assert distance_change(wide).max() > steps * clip
+    assert distance_change(six).max() <= 6 * clip + 1e-9
+    assert distance_change(wide).max() > 6 * clip
     refit = run("guided", guidance_after_fit=5, refit_after_guidance=True)
     assert not np.allclose(refit.hand_joints, after.hand_joints)  # fitted again at the moved poses
     # with refit_keeps_feasibility the refit is kept only where it leaves a feasible grasp feasible
@@ -792,8 +795,9 @@ def test_a_candidate_stopped_where_q_star_alternates_stays_stopped(ur5, monkeypa
 
     monkeypatch.setattr(guided_sampler, "guidance_after_fit", traced)
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
-    steps = sampler.options.guidance_after_fit
-    sampler.sample(box_cloud((0.75, 0.0, 0.25)), num_candidates=32, seed=1, options={"reach_steps_after_fit": 30})
+    steps = 6  # the UR5's before the twenty-fourth session: with its 20 the rule stops none of this request
+    sampler.sample(box_cloud((0.75, 0.0, 0.25)), num_candidates=32, seed=1,
+                   options={"reach_steps_after_fit": 30, "guidance_after_fit": steps})
     tracks: dict[tuple, list] = {}
     for k, (joints, poses, branch, reached) in enumerate(calls):
         for j, x, b, ok in zip(joints, poses, branch.tolist(), reached.tolist(), strict=True):
