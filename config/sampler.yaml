@@ -67,7 +67,8 @@ start_noise_steps: null
 start_noise_pool: shared
 # The choice's score adds w (-log P(success)) of the model's own grasp evaluator at the unguided sample
 # (its regressor's joints) to g: a zero-order use of the evaluator, where its gradient ("Evaluator
-# guidance" below) lost FR and GSR. 0.05 since the twenty-fourth session, 220 objects, UR5 FR / GSR / OSR
+# guidance" below) lost FR and GSR. 0.05 since the twenty-fourth session, 220 objects (the UR5's
+# earlier 6 steps after the fit), UR5 FR / GSR / OSR
 # S1 88.7 / 49.7 / 90.5 -> 88.6 / 51.1 / 91.4, S2 74.7 / 49.5 / 86.4 -> 73.3 / 53.1 / 88.6, S3 94.6 /
 # 49.5 / 88.2 -> 94.5 / 52.1 / 90.0; 0.15 raises GSR further (S3 54.5) at 1-4 points of FR. 0: g alone.
 start_noise_evaluator: 0.05
