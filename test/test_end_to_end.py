@@ -29,7 +29,10 @@ HARDWARE_ARGS = ("--ros-args", "--params-file", "config/fake_hardware.yaml")
 # start noise. With the start noise choice (the sampler's default since the twenty-third session)
 # the top grasps of consecutive regrasps in this scene repeat with and without proximity (one CI run:
 # 0.15 rad per regrasp with it, 0.11 without), so the comparison would measure the choice instead.
-SERVER_ARGS = ("--ros-args", "-p", "start_noise_choices:=1")
+# Likewise the UR5's 20 guidance steps after the fit (its default since the twenty-fourth session)
+# bring the grasps of consecutive regrasps together without proximity too (one CI run: 0.29 rad with
+# it, 0.27 without); the test keeps the 6 steps under which it measured 0.23 against 1.47.
+SERVER_ARGS = ("--ros-args", "-p", "start_noise_choices:=1", "-p", "guidance_after_fit:=6")
 
 
 class Cell:
