@@ -593,8 +593,8 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
     {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
-    {"start_noise_choices": 4, "start_noise_steps": 3}, {"start_noise_choices": 4, "start_noise_pool": "shared"},
-    {"start_noise_choices": 4, "start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},
+    {"start_noise_choices": 4, "start_noise_steps": 3},
+    {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

@@ -39,7 +39,8 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
         return x_T
     others = [ctx.sampler.initial_noise(B, int(seed) + START_NOISE_SEED + k) for k in range(1, K)]
     noises = torch.stack([x_T, *others])  # (K, B, 9): choice k of candidate b
-    x = noises.reshape(K * B, -1)
+    flat = noises.reshape(K * B, -1)  # row k B + b
+    x = flat
     with ctx.timer("start_noise"):
         for t in ctx.sampler.timesteps[: o.start_noise_steps or len(ctx.sampler.timesteps)]:
             out = ctx.sampler.denoise_step(ctx.cond, x, t)
@@ -54,6 +55,6 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
                 logit = ctx.model.evaluator(x0, joints, ctx.cond.feature)
             f = f - o.start_noise_evaluator * F.logsigmoid(logit).to(f.dtype)
     if o.start_noise_pool == "shared":  # stable: among equal scores, the candidates' own draws first
-        return noises.reshape(K * B, -1)[torch.argsort(f, stable=True)[:B]]
+        return flat[torch.argsort(f, stable=True)[:B]]
     best = f.reshape(K, B).argmin(dim=0)
     return noises[best, torch.arange(B)]
