@@ -156,9 +156,19 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # Since the twenty-second session the UR5 also takes up to 30 reach steps after those, with its stop
 # where q* alternates: B's RFR 97.9 -> 99.9 % (2.006x RS), S1-S3 and R FR within 0.8 points, at about
 # 1 % of the compiled throughput (220 objects, docs/results.md "Reach steps after the fit").
+# Since the twenty-fifth session the UR5 takes 2 guidance iterations per denoising step instead of 5,
+# without the dual update (eta_lambda 0: lambda_c stays at lambda_c_init): with the start noise choice
+# and the 20 steps after the fit, the guidance while denoising had become more than the grasps need, and
+# the rerun sweeps of lambda_c x eta_lambda and of T_N pointed there. 220 objects, FR / GSR / SR / OSR,
+# S1 93.2 / 49.2 / 45.9 / 91.8 -> 94.3 / 52.6 / 49.6 / 90.45, S2 86.05 / 48.2 / 41.5 / 88.2 -> 97.0 /
+# 49.9 / 48.4 / 90.9, S3 98.6 / 51.0 / 50.3 / 90.5 -> 99.05 / 56.3 / 55.7 / 94.1, B RFR 99.91 -> 99.95 %
+# at CFR 99.91, R FR 98.5 -> 98.1 at AJP 0.552 -> 0.456 rad², at fewer constraint evaluations
+# (docs/results.md, "Fewer guidance iterations, no dual update").
 # The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:
+    guidance_iterations: 2
+    eta_lambda: 0.0
     guidance_length: 0.05
     max_step_rad: 2.0
     unguided_final_steps: 1

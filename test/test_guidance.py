@@ -73,12 +73,16 @@ def test_options_defaults_overrides_and_errors():
 
 def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
     def arm_keys(o):
-        return (o.guidance_length, o.max_step_rad, o.unguided_final_steps, o.guidance_after_fit, o.lambda_s)
+        return (o.guidance_length, o.max_step_rad, o.unguided_final_steps, o.guidance_after_fit, o.lambda_s,
+                o.guidance_iterations, o.eta_lambda)
 
-    assert arm_keys(load_sampler_options(arm="ur5")) == (0.05, 2.0, 1, 20, 0.25)  # config/sampler.yaml, arms.ur5
-    assert arm_keys(load_sampler_options(arm="panda")) == arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0)
+    # config/sampler.yaml, arms.ur5
+    ur5_keys = (0.05, 2.0, 1, 20, 0.25, 2, 0.0)
+    assert arm_keys(load_sampler_options(arm="ur5")) == ur5_keys
+    panda = (0.1, 0.2, 0, 5, 1.0, 5, 300.0)
+    assert arm_keys(load_sampler_options(arm="panda")) == arm_keys(load_sampler_options()) == panda
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
-    assert arm_keys(sampler.options) == (0.05, 2.0, 1, 20, 0.25)
+    assert arm_keys(sampler.options) == ur5_keys
     cloud = box_cloud((0.59, 0.0, 0.25))
     base = sampler.sample(cloud, num_candidates=8, seed=1)
     # a dict of overrides starts from the sampler's per-arm options, not from the file's top level
@@ -584,7 +588,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
 
 @pytest.mark.parametrize("change", [
     {"gradient_at": "xt"}, {"nullspace_projection": True}, {"lambda_c_init": 300.0},
-    {"eta_lambda": 0.0}, {"alpha": 0.9}, {"kappa": 20.0}, {"lambda_q": 0.5}, {"num_ik_solutions": 2},
+    {"eta_lambda": 3000.0}, {"alpha": 0.9}, {"kappa": 20.0}, {"lambda_q": 0.5}, {"num_ik_solutions": 2},
     {"num_inference_steps": 5}, {"use_collision": False}, {"use_reach": False}, {"hand_spheres": False},
     {"guidance_space": "vector"}, {"guidance_space": "vector", "gradient_clip": 5.0}, {"pose_step_gain": 1e-2},
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
@@ -614,13 +618,15 @@ def test_joint_proximity_options_change_the_result(corridor_sampler):
 
 def test_history_records_the_losses_and_guidance_reduces_collision(corridor_sampler):
     cloud = box_cloud((0.6, 0.0, 0.25))
-    g = corridor_sampler.sample(cloud, num_candidates=32, seed=1, record_history=True)
+    # the dual update on (the UR5's default eta_lambda is 0: lambda_c stays at lambda_c_init)
+    g = corridor_sampler.sample(cloud, num_candidates=32, seed=1, record_history=True, options={"eta_lambda": 300.0})
     r = corridor_sampler.sample(cloud, num_candidates=32, seed=1, method="rs", record_history=True)
     for res in (g, r):
         assert res.history["f_colli"].shape == (10, 32)
         assert list(res.history["timestep"]) == corridor_sampler.grasp_sampler(10).timesteps
     assert g.history["f_colli"][-1].mean() < r.history["f_colli"][-1].mean()
-    assert bool((np.diff(g.history["lambda_c"], axis=0) >= 0).all())
+    steps = np.diff(g.history["lambda_c"], axis=0)
+    assert bool((steps >= 0).all()) and bool((steps > 0).any())
 
 
 def test_bad_inputs_raise(corridor_sampler):
@@ -650,11 +656,18 @@ def test_cloud_fit_options(corridor_sampler):
     assert keep.feasible.sum() >= max(raw.feasible.sum(), 1)
 
 
+# The UR5's guidance while denoising before the twenty-fifth session (5 iterations per step, the dual
+# update). The tests of the steps after the fit below were built on the candidates it leaves; the
+# lighter default leaves these requests' candidates feasible or in reach before those steps.
+EARLIER_DENOISING = {"guidance_iterations": 5, "eta_lambda": 300.0}
+
+
 def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):
     cloud = box_cloud((0.59, 0.0, 0.25))
 
     def run(method, **options):
-        return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method=method, options=options)
+        return corridor_sampler.sample(cloud, num_candidates=32, seed=3, method=method,
+                                       options={**EARLIER_DENOISING, **options})
 
     steps = corridor_sampler.options.guidance_after_fit  # the arm's default (config/sampler.yaml)
     assert steps > 0
@@ -736,7 +749,8 @@ def test_the_ur5s_reach_steps_stop_where_q_star_alternates(ur5):
         cloud = box_cloud(centre)
 
         def run(**more):
-            return sampler.sample(cloud, num_candidates=32, seed=3, method="guided", options={**options, **more})
+            return sampler.sample(cloud, num_candidates=32, seed=3, method="guided",
+                                  options={**EARLIER_DENOISING, **options, **more})
 
         return run(), run(reach_stop_alternating=False)
 
@@ -763,7 +777,7 @@ def test_the_ur5_takes_reach_steps_by_default_and_none_without_the_reach_term(ur
     cloud = box_cloud((0.75, 0.0, 0.25))
 
     def run(**options):
-        return sampler.sample(cloud, num_candidates=32, seed=3, options=options)
+        return sampler.sample(cloud, num_candidates=32, seed=3, options={**EARLIER_DENOISING, **options})
 
     no_reach = run(use_reach=False)
     np.testing.assert_array_equal(no_reach.wrist_poses, run(use_reach=False, reach_steps_after_fit=0).wrist_poses)
@@ -797,7 +811,7 @@ def test_a_candidate_stopped_where_q_star_alternates_stays_stopped(ur5, monkeypa
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
     steps = 6  # the UR5's before the twenty-fourth session: with its 20 the rule stops none of this request
     sampler.sample(box_cloud((0.75, 0.0, 0.25)), num_candidates=32, seed=1,
-                   options={"reach_steps_after_fit": 30, "guidance_after_fit": steps})
+                   options={**EARLIER_DENOISING, "reach_steps_after_fit": 30, "guidance_after_fit": steps})
     tracks: dict[tuple, list] = {}
     for k, (joints, poses, branch, reached) in enumerate(calls):
         for j, x, b, ok in zip(joints, poses, branch.tolist(), reached.tolist(), strict=True):
