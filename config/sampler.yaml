@@ -30,6 +30,7 @@ apply_at: x0                   # pose: x0 = move x0_hat, x_{t-1} = DDIM from it 
                                #   xt = add the step to x_{t-1} as the paper's update does
 step_schedule: constant        # pose: constant | beta (each step times beta_t / 2, as the paper's update)
 guidance_iterations: 5         # pose: steps per denoising step, g re-evaluated (and lambda_c updated) after each
+                               #   (the UR5's: 2, arms)
 # Self-recurrence (Universal Guidance, Bansal et al. 2023): each guided denoising step is taken
 # self_recurrence more times, each from its own result taken back to x_t, so that the model
 # predicts again from the pose the guidance moved; within the first self_recurrence_steps
@@ -85,7 +86,7 @@ evaluator_guidance_after_fit: null
 guided_steps: null             # guide only the first N denoising steps (null: all)
 unguided_final_steps: 0        # (the UR5's: 1, arms) leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
 lambda_c_init: 30.0            # initial constraint weight lambda_c
-eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step
+eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step (the UR5's: 0, arms)
 alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)
 kappa: 100.0                   # softplus sharpness of f_colli (1/m)
 lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given) (the UR5's: 0.25, arms)
@@ -163,7 +164,8 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # S1 93.2 / 49.2 / 45.9 / 91.8 -> 94.3 / 52.6 / 49.6 / 90.45, S2 86.05 / 48.2 / 41.5 / 88.2 -> 97.0 /
 # 49.9 / 48.4 / 90.9, S3 98.6 / 51.0 / 50.3 / 90.5 -> 99.05 / 56.3 / 55.7 / 94.1, B RFR 99.91 -> 99.95 %
 # at CFR 99.91, R FR 98.5 -> 98.1 at AJP 0.552 -> 0.456 rad², at fewer constraint evaluations
-# (docs/results.md, "Fewer guidance iterations, no dual update").
+# (docs/results.md, "Fewer guidance iterations, no dual update"). The Panda's S1 FR falls from 74.5 to 62.2 %
+# with both (220 objects), so it keeps 5 and the dual update.
 # The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
 arms:
   ur5:

@@ -21,8 +21,12 @@ def test_cases_are_the_first_start_noises_rs_leaves_infeasible():
 
 
 def test_shipped_model_run_writes_the_curves_and_the_guidance_clears_more(tmp_path, capsys):
+    # The UR5's guidance while denoising before the twenty-fifth session (5 iterations per step, the
+    # dual update). The lighter default leaves the repair to the steps after the fit, which this run
+    # (no fit) does not take: on these 16 start noises it clears none in S1 (4 of 64 in the shipped study).
+    earlier = ["--set", "guidance_iterations=5", "--set", "eta_lambda=300.0"]
     assert main(["--arm", "ur5", "--candidates", "16", "--no-render", "--results", str(tmp_path),
-                 "--images", str(tmp_path)]) == 0
+                 "--images", str(tmp_path), *earlier]) == 0
     summary = json.loads((tmp_path / "case_study_ur5.json").read_text())
     assert summary["cloud_fit"] is False and summary["candidates"] == 16
     assert set(summary["scenes"]) == {"s1_corridor", "b_boundary", "r_shelf_reference"}
