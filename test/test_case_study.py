@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from armaware_ros.evaluation.case_study import main, representative_cases
 
@@ -48,3 +49,20 @@ def test_shipped_model_run_writes_the_curves_and_the_guidance_clears_more(tmp_pa
     r = summary["scenes"]["r_shelf_reference"]
     assert r["guided"]["f_joint"][-1] < 0.7 * r["rs"]["f_joint"][-1]
     assert "wrote" in capsys.readouterr().out
+
+
+def test_start_noise_choice_gives_both_methods_the_same_chosen_noise(tmp_path):
+    args = ["--arm", "ur5", "--candidates", "8", "--no-render", "--results", str(tmp_path), "--images", str(tmp_path)]
+    assert main([*args, "--start-noise-choices", "2", "--tag", "k2"]) == 0
+    assert main([*args, "--tag", "k1"]) == 0
+    chosen = json.loads((tmp_path / "case_study_ur5_k2.json").read_text())
+    drawn = json.loads((tmp_path / "case_study_ur5_k1.json").read_text())
+    assert chosen["start_noise_choices"] == 2 and drawn["start_noise_choices"] == 1
+    for scene, d in chosen["scenes"].items():
+        # RS takes the same choice as the guided sampler: the first x0_hat is the same for both
+        for key in ("f_colli", "f_reach", "f_joint", "penetration"):
+            assert d["guided"][key][0] == d["rs"][key][0], (scene, key)
+        # and it is not the drawn start noise's: half of the pool is the other draws
+        assert d["rs"]["f_colli"] != drawn["scenes"][scene]["rs"]["f_colli"], scene
+    with pytest.raises(SystemExit, match="--start-noise-choices must be positive"):
+        main([*args, "--start-noise-choices", "0"])

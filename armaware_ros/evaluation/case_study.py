@@ -17,6 +17,9 @@ MuJoCo offscreen renders of the resolved case denoised with and without guidance
 The losses are those of the denoising: the samples are judged as they leave it, without
 the cloud fit that the benchmark applies to every method afterwards (`--fit` judges and
 renders the fitted grasps instead, and the curves' last point is the fitted grasp).
+`--start-noise-choices K` gives both methods the start noise choice of guidance/start_noise.py
+(the guided sampler's default, 8): the same chosen start noises for both, so that the figure shows
+the guidance as the sampler runs it by default.
 """
 
 from __future__ import annotations
@@ -92,6 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fit", action="store_true", help="judge and render the grasps after the cloud fit")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="sampler option override for the guided run (repeatable)")
+    p.add_argument("--start-noise-choices", type=int, default=1, metavar="K",
+                   help="both methods start from the same start noise chosen from K draws per candidate "
+                        "(start_noise_choices and baseline_start_noise_choices; 1: the drawn one, no choice)")
     p.add_argument("--tag", default="", help="suffix of the output files, e.g. 'strong'")
     p.add_argument("--results", default=str(benchmark.RESULTS_DIR), help="folder of the JSON")
     p.add_argument("--images", default=str(benchmark.IMAGES_DIR), help="folder of the PNGs")
@@ -99,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     argv_list = sys.argv[1:] if argv is None else argv
     if args.candidates < 1:
         raise SystemExit(f"--candidates must be positive, got {args.candidates}")
+    if args.start_noise_choices < 1:
+        raise SystemExit(f"--start-noise-choices must be positive, got {args.start_noise_choices}")
     import torch
 
     from armaware_ros.data.dataset import load_manifest
@@ -133,25 +141,29 @@ def main(argv: list[str] | None = None) -> int:
     entry = test_split[args.object]
     summary = {"command": "python -m armaware_ros.evaluation.case_study " + " ".join(map(shlex.quote, argv_list)),
                "arm": args.arm, "object": entry.id, "model": model_name, "candidates": args.candidates,
-               "cloud_fit": args.fit, "scenes": {}}
+               "cloud_fit": args.fit, "start_noise_choices": args.start_noise_choices, "scenes": {}}
     fit = {"fit_to_cloud": args.fit}
-    # The same start noise denoised with and without guidance: the guided sampler's start noise
-    # choice (start_noise_choices) would give it other start noises than RS's.
-    same_noise = {"start_noise_choices": 1}
+    # The same start noise denoised with and without guidance. The choice denoises its draws without
+    # guidance and scores them by the same g whatever the method, so with the same K for both methods
+    # RS and the guided sampler start from the same chosen noises.
+    k = args.start_noise_choices
+    same_noise = {"start_noise_choices": k, "baseline_start_noise_choices": k}
     for scene_key in SCENES:
         bench = load_bench_scene(scene_key)
         placement, cloud, _ = benchmark.object_request(bench, entry, args.object, args.seed)
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)
+        common = {**fit, **same_noise}
         runs = {m: sampler.sample(cloud, q_cur=q_cur, num_candidates=args.candidates, seed=args.seed, method=m,
-                                  options={**fit, **same_noise, **overrides} if m == "guided" else fit,
+                                  options={**common, **overrides} if m == "guided" else common,
                                   record_history=True)
                 for m in ("guided", "rs")}
         curves = {m: loss_curves(r) for m, r in runs.items()}
         cases = representative_cases(runs["guided"].feasible, runs["rs"].feasible)
         short = bench.name.split("_")[0]
         plot_loss_curves(curves, images_dir / f"case_study_{args.arm}{suffix}_{short}_losses.png",
-                         f"{args.arm} in {bench.name}, {entry.id}, {args.candidates} candidates, same start noise",
+                         f"{args.arm} in {bench.name}, {entry.id}, {args.candidates} candidates, same start noise"
+                         + (f" (chosen from {k} draws)" if k > 1 else ""),
                          cases={k: cases[k] for k in ("resolved", "unresolved")}, last_is_final=True, keys=PLOTTED)
         cases["curves"] = {case: {m: {k: c[k][:, cases[case]].tolist() for k in c} for m, c in curves.items()}
                            for case in ("resolved", "unresolved") if cases[case] is not None}
