@@ -113,8 +113,12 @@ class GraspPipeline:
         constraints = sampler.constraints(sampler.options.hand_spheres)
         clearance, _ = constraints.arm_clearance(self.arm.fk(q))
         if constraints.use_hand_spheres:
-            local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[idx], dtype=torch.float64))
-            clearance = torch.minimum(clearance, constraints.hand_clearance(x, local)[0][:, None])
+            # at least two rows: a batch of one compiles the hand's compiled helpers again (seconds)
+            pair = np.resize(idx, max(len(idx), 2))
+            local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[pair], dtype=torch.float64))
+            x_pair = torch.as_tensor(res.wrist_poses[pair], dtype=torch.float64)
+            hand = constraints.hand_clearance(x_pair, local)[0][:len(idx)]
+            clearance = torch.minimum(clearance, hand[:, None])
         N, K, n = q.shape
         hands = np.repeat(res.hand_joints[idx], K, axis=0)
         hits_obstacle, hits_itself = check.verdicts(q.reshape(N * K, n).numpy(), hands)

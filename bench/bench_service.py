@@ -8,7 +8,10 @@ Starts grasp_server as its own process (loopback DDS), sends the fake depth came
 of a box in S1, and writes docs/results/service_latency.json: p50 / p99 over the timed
 requests, and `ready_s`, the time from launching the server to its service being ready (its
 start-up and warm-up generations; with compile_constraints:=true the compiling, from torch's
-cache in TORCHINDUCTOR_CACHE_DIR, default /tmp/torchinductor_<user>, where it has them).
+cache in TORCHINDUCTOR_CACHE_DIR, default /tmp/torchinductor_<user>, where it has them), and
+`warmup_request_ms`, the latency of this script's untimed first requests: the first of them is
+what a client sees first, and a compilation the server's warm-up left over shows there.
+`--server-log PATH` keeps the server's output (e.g. with TORCH_LOGS=recompiles).
 """
 
 from __future__ import annotations
@@ -47,6 +50,8 @@ def main() -> int:
     parser.add_argument("--cold-cache", action="store_true",
                         help="give the server an empty torch compile cache (TORCHINDUCTOR_CACHE_DIR): "
                              "ready_s is then a first start's, compiling included")
+    parser.add_argument("--server-log", default=None, metavar="PATH",
+                        help="write the server's output here (default: discarded)")
     parser.add_argument("--out", default=str(ROOT / "docs" / "results" / "service_latency.json"))
     args = parser.parse_args()
 
@@ -56,11 +61,13 @@ def main() -> int:
     cache = tempfile.TemporaryDirectory(prefix="inductor_cold_") if args.cold_cache else None
     if cache is not None:
         env["TORCHINDUCTOR_CACHE_DIR"] = cache.name
+    log = open(args.server_log, "w") if args.server_log else subprocess.DEVNULL  # noqa: SIM115 (lives with the server)
     launched = time.perf_counter()
     server = subprocess.Popen([sys.executable, "-m", "armaware_ros.nodes.grasp_server", "--ros-args", "-p",
                                f"scene:={args.scene}",
                                *[a for p in args.param for a in ("-p", p)]],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                              stdout=log, stderr=subprocess.STDOUT if args.server_log else subprocess.DEVNULL,
+                              env=env)
     rclpy.init(args=[])  # this script's own --param NAME:=VALUE arguments are not remap rules
     client = GraspClient()
     try:
@@ -68,8 +75,11 @@ def main() -> int:
             raise SystemExit("grasp_server did not come up")
         ready_s = time.perf_counter() - launched  # start-up, the warm-up generations (and compiling) included
         print(f"grasp_server ready after {ready_s:.1f} s", flush=True)
+        warmup_ms = []
         for i in range(args.warmup):
+            t0 = time.perf_counter()
             client.generate(cloud, num_grasps=10, num_candidates=args.candidates, seed=i + 1)
+            warmup_ms.append(round((time.perf_counter() - t0) * 1e3, 1))
         rss0 = psutil.Process(server.pid).memory_info().rss
         latency, server_s = [], []
         for i in range(args.requests):
@@ -97,6 +107,7 @@ def main() -> int:
         "p99_ms": round(float(np.percentile(ms, 99)), 1),
         "server_p50_ms": round(float(np.percentile(np.array(server_s) * 1e3, 50)), 1),
         "ready_s": round(ready_s, 1),
+        "warmup_request_ms": warmup_ms,  # the first is what a client sees first after the server's own warm-up
         "cold_compile_cache": bool(args.cold_cache),
         "rss_growth_pct": round(100.0 * (rss1 / rss0 - 1.0), 2),
         "cpu": f"{os.cpu_count()} cores",

@@ -1,6 +1,7 @@
 """The robot on its own meshes, against the scene and against itself: what the service's
 feasibility stands on (the sphere model over-covers the links and never sees the arm fold into itself)."""
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +80,7 @@ def test_a_folded_q_star_gets_another_branch_of_the_same_wrist_pose(corridor_pip
     rows = res.feasible & check.self_colliding(res.arm_joints, res.hand_joints)
     assert rows.any()
     before = res.arm_joints.copy()
+    alone = copy.deepcopy(res)
     replaced = pipe._rebranch(sampler, check, res, rows, AWAY)
     assert len(replaced) >= 1 and set(replaced) <= set(np.flatnonzero(rows))
     hits_obstacle, hits_itself = check.verdicts(res.arm_joints[replaced], res.hand_joints[replaced])
@@ -87,6 +89,12 @@ def test_a_folded_q_star_gets_another_branch_of_the_same_wrist_pose(corridor_pip
     assert (res.reach_error_m[replaced] < 1e-6).all()
     untouched = np.setdiff1d(np.arange(len(res)), replaced)
     assert np.array_equal(res.arm_joints[untouched], before[untouched])
+    # one candidate alone (padded to two rows for the hand's compiled helpers) gets the same branch
+    first = np.zeros_like(rows)
+    first[replaced[0]] = True
+    assert pipe._rebranch(sampler, check, alone, first, AWAY).tolist() == [replaced[0]]
+    np.testing.assert_allclose(alone.arm_joints[replaced[0]], res.arm_joints[replaced[0]])
+    assert alone.min_clearance[replaced[0]] == pytest.approx(res.min_clearance[replaced[0]], abs=1e-6)
 
 
 @pytest.mark.parametrize("collision_check", ["meshes", "spheres"])

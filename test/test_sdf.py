@@ -181,3 +181,12 @@ def test_packing_refuses_mesh_obstacles():
     obstacle = Obstacle("crate", "mesh", np.eye(4), mesh=MeshSdf(mesh.vertices, mesh.faces))
     with pytest.raises(ValueError, match="crate.*primitives only"):
         pack([obstacle])
+
+
+def test_prepare_fills_the_query_cache_and_keeps_the_distances():
+    scene = load_scene("s1_corridor")
+    points = torch.tensor([[0.5, 0.0, 0.3], [0.2, 0.4, 0.1]], dtype=torch.float64)
+    fresh = load_scene("s1_corridor").query(points, grad=False)[0]
+    scene.prepare(torch.float64)
+    assert (torch.float64, points.device) in scene._stacked
+    assert torch.equal(scene.query(points, grad=False)[0], fresh)

@@ -137,6 +137,7 @@ class ArmConstraints:
         self._compiled_value = CompiledFunction(self._value_at_argmin, "the constraint evaluation's value",
                                                 dynamic=None)
         self._compiled_lock = threading.Lock()
+        self._caches_prepared = False
 
     def evaluate_compiled(self, x: torch.Tensor, weights: CostWeights, check: bool = True, **kwargs) -> ArmValue:
         """`evaluate` through torch.compile: the same values to float rounding
@@ -154,12 +155,23 @@ class ArmConstraints:
         validation, for callers whose inputs are valid by construction."""
         if self._compiled_evaluate.failed:
             return self.evaluate(x, weights, check=check, **kwargs)
+        self._prepare_caches()
         if check:
             self._check_inputs(x, kwargs.get("q_cur"), kwargs.get("q_ref"), kwargs.get("hand_joints"), compiled=True)
         with self._compiled_lock:
             if x.shape[0] >= PRUNE_MIN_POSES and kwargs.get("branch") is None:
                 return self._pruned_compiled(x, weights, **kwargs)
             return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
+
+    def _prepare_caches(self) -> None:
+        """The scene's caches filled before the first compiled call: traced empty, they left the
+        first graphs guarded on their emptiness, and a service's first request after its warm-up
+        compiled once more (16 s with a warm compile cache, over 60 s with an empty one)."""
+        if not self._caches_prepared:
+            self._kernel.obstacles(self.scene, torch.float32)
+            for dtype in (torch.float32, torch.float64):
+                self.scene.prepare(dtype)
+            self._caches_prepared = True
 
     def _pruned_compiled(self, x: torch.Tensor, weights: CostWeights, q_cur=None, q_ref=None, hand_joints=None,
                          num_ik_solutions=None, gradient: bool = True, branch=None) -> ArmValue:

@@ -94,6 +94,13 @@ class Scene:
             return self
         return Scene(self.obstacles + list(extra), name=self.name, support=self.support)
 
+    def prepare(self, dtype: torch.dtype) -> None:
+        """Fill the per-dtype caches of the queries now. A graph torch.compile traces through a
+        query whose cache is still empty guards on it being empty, and compiles again, for
+        seconds, at the next call."""
+        if self._groups:
+            self._transform(torch.zeros(1, 3, dtype=dtype))
+
     def _transform(self, p: torch.Tensor) -> torch.Tensor:
         """Points (N, 3) in the frames of all primitive obstacles at once: (N, M, 3).
 
