@@ -97,6 +97,8 @@ def main() -> int:
         server.wait(timeout=15)
         if cache is not None:
             cache.cleanup()
+        if args.server_log:
+            log.close()
     ms = np.array(latency) * 1e3
     result = {
         "command": "python bench/bench_service.py " + " ".join(sys.argv[1:]),

@@ -163,6 +163,21 @@ def test_guided_sampling_that_guides_no_step_warns_once(corridor_sampler, caplog
     assert res.wrist_poses.shape == (4, 4, 4)
 
 
+def test_the_compiled_path_fills_the_scene_caches_first_and_leaves_mesh_scenes_unpacked(ur5, tmp_path):
+    import trimesh
+
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    c._prepare_caches()  # before the first compiled call: graphs traced on empty caches guard on them
+    assert c._kernel._packed is not None and c._kernel._packed[0] is c.scene
+    assert {key[0] for key in c.scene._stacked} == {torch.float32, torch.float64}
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(tmp_path / "box.stl")
+    (tmp_path / "scene.yaml").write_text(
+        f"obstacles:\n  - {{id: m, type: mesh, file: {tmp_path / 'box.stl'}, pose: {{xyz: [0.5, 0.0, 0.3]}}}}\n")
+    meshes = ArmConstraints(ur5, load_scene(tmp_path / "scene.yaml"), hand_spheres=True)
+    meshes._prepare_caches()  # the clearance kernel refuses to pack meshes; a mesh scene is queried instead
+    assert meshes._kernel._packed is None
+
+
 def test_closed_form_gradient_matches_finite_differences(ur5):
     """Collision + joint terms at reachable poses, tiny damping: grad g equals dg/dxi."""
     scene = load_scene("s1_corridor")
