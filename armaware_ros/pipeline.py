@@ -114,10 +114,9 @@ class GraspPipeline:
         clearance, _ = constraints.arm_clearance(self.arm.fk(q))
         if constraints.use_hand_spheres:
             # at least two rows: a batch of one compiles the hand's compiled helpers again (seconds)
-            pair = np.resize(idx, max(len(idx), 2))
-            local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[pair], dtype=torch.float64))
-            x_pair = torch.as_tensor(res.wrist_poses[pair], dtype=torch.float64)
-            hand = constraints.hand_clearance(x_pair, local)[0][:len(idx)]
+            rows = np.resize(np.arange(len(idx)), max(len(idx), 2))
+            local = self.arm.hand.sphere_centres(torch.as_tensor(res.hand_joints[idx[rows]], dtype=torch.float64))
+            hand = constraints.hand_clearance(x[rows], local)[0][:len(idx)]
             clearance = torch.minimum(clearance, hand[:, None])
         N, K, n = q.shape
         hands = np.repeat(res.hand_joints[idx], K, axis=0)

@@ -62,6 +62,11 @@ def capped(d: torch.Tensor, sphere: torch.Tensor, cap: float) -> tuple[torch.Ten
     return torch.where(above, torch.as_tensor(cap, dtype=d.dtype), d), torch.where(above, -1, sphere)
 
 
+def _has_meshes(scene: Scene) -> bool:
+    """Mesh obstacles cannot be packed: such a scene is queried through Scene.distance."""
+    return any(o.kind == "mesh" for o in scene.obstacles)
+
+
 class ClearanceKernel:
     """min over spheres of (scene SDF at the centre - radius), per configuration.
 
@@ -79,10 +84,16 @@ class ClearanceKernel:
             self._packed = (scene, dtype, pack(scene.obstacles, dtype))
         return self._packed[2].tensors()
 
+    def prepare(self, scene: Scene, dtype: torch.dtype) -> None:
+        """Pack the scene now, before a compiled graph traces through `obstacles` (a graph traced
+        on the empty cache guards on it and compiles again); nothing for a mesh scene."""
+        if not _has_meshes(scene):
+            self.obstacles(scene, dtype)
+
     def __call__(self, scene: Scene, R: torch.Tensor, p: torch.Tensor, frame: torch.Tensor, local: torch.Tensor,
                  radius: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """R (P, F, 3, 3), p (P, F, 3), frame (S,), local (P or 1, S, 3), radius (S,) -> d (P,), sphere (P,)."""
-        if any(o.kind == "mesh" for o in scene.obstacles):
+        if _has_meshes(scene):
             centres = (R[:, frame] @ local.unsqueeze(-1)).squeeze(-1) + p[:, frame]
             return (scene.distance(centres.reshape(-1, 3)).reshape(centres.shape[:2]) - radius).min(dim=1)
         args = (R, p, frame, local, radius, *self.obstacles(scene, R.dtype))

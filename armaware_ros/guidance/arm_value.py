@@ -168,8 +168,7 @@ class ArmConstraints:
         first graphs guarded on their emptiness, and a service's first request after its warm-up
         compiled once more (16 s with a warm compile cache, over 60 s with an empty one)."""
         if not self._caches_prepared:
-            if not any(o.kind == "mesh" for o in self.scene.obstacles):  # a mesh scene is queried, not packed
-                self._kernel.obstacles(self.scene, torch.float32)
+            self._kernel.prepare(self.scene, torch.float32)
             for dtype in (torch.float32, torch.float64):
                 self.scene.prepare(dtype)
             self._caches_prepared = True
