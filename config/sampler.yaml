@@ -60,6 +60,13 @@ branch_per_step: false
 # docs/results.md, "Start noise choice"). 1: off.
 start_noise_choices: 8
 start_noise_steps: null
+# N below T_N: the draws are denoised by an N-step DDIM schedule of their own, to the end, instead of T_N's
+# (null: T_N's; start_noise_steps must then be null). 5 since the twenty-seventh session: half the choice's
+# network calls, the largest part of its cost; 40 objects, FR / GSR / OSR UR5 S1 96.25 / 56.9 / 92.5 ->
+# 95.25 / 56.2 / 92.5, S2 96.75 / 55.6 / 92.5 -> 96.25 / 57.4 / 92.5, Panda S1 75.0 / 48.7 / 87.5 -> 74.5 /
+# 48.0 / 92.5; 3 steps lost FR for the Panda (71.5) and GSR in S2 (53.0) (docs/results.md, "A coarser
+# schedule for the choice").
+start_noise_inference_steps: 5
 # shared: the K x B draws of a request are one pool and its B candidates start from the pool's B best
 # (a candidate's draws may all be kept, another's none); candidate: each keeps the best of its own K.
 # shared since the twenty-fourth session, at the same cost: 40 objects, FR UR5 S1 88.0 -> 90.75 %,
@@ -86,7 +93,7 @@ evaluator_guidance_after_fit: null
 guided_steps: null             # guide only the first N denoising steps (null: all)
 unguided_final_steps: 0        # (the UR5's: 1, arms) leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
 lambda_c_init: 30.0            # initial constraint weight lambda_c
-eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step (the UR5's: 0, arms)
+eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step (the UR5's and the Panda's: 0, arms)
 alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)
 kappa: 100.0                   # softplus sharpness of f_colli (1/m)
 lambda_s: 1.0                  # weight of the joint-proximity penalty f_joint (used when q_cur is given) (the UR5's: 0.25, arms)
@@ -121,7 +128,7 @@ fit_keeps_feasibility: false
 # the fit is scene-blind and undid part of the guidance. 5 from the 220-object runs of 0 / 5 / 10 / 20
 # (docs/results.md, "Guidance after the fit"): UR5 FR S1-S3 38.6 / 36.7 / 39.2 -> 46.9 / 46.9 / 54.0 %
 # with every GSR ratio to RS >= 0.9 (10 and 20 raise FR further and take S3's below). 0: off.
-guidance_after_fit: 5          # the UR5's: 20 (arms)
+guidance_after_fit: 5          # the UR5's and the Panda's: 20 (arms)
 # Then up to this many more steps for the candidates the IK still does not reach (the reached ones
 # that still collide stay where they are). 30, on 220 objects: UR5 B RFR 97.6 -> 99.9 % (2.005x RS,
 # CFR 95.9, GSR 1.01x), S1 / S2 / R FR unchanged, Panda S1 / S4 FR +2.5 / +6.1 points at GSR 0.95 /
@@ -166,7 +173,12 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # at CFR 99.91, R FR 98.5 -> 98.1 at AJP 0.552 -> 0.456 rad², at fewer constraint evaluations
 # (docs/results.md, "Fewer guidance iterations, no dual update"). The Panda's S1 FR falls from 74.5 to 62.2 %
 # with both (220 objects), so it keeps 5 and the dual update.
-# The Panda keeps the top level: on 20 objects every one of these variants lowered its FR or GSR.
+# The Panda kept the top level until the twenty-seventh session: on 20 objects every one of the UR5's
+# variants lowered its FR or GSR. Since then it takes no dual update and 20 steps after the fit (its 5
+# iterations stay): the steps after the fit repair what the fixed lambda_c leaves. 220 objects, FR / GSR
+# / SR / OSR, S1 74.5 / 48.1 / 35.8 / 86.4 -> 83.3 / 47.5 / 39.55 / 90.9, S4 67.2 / 41.6 / 28.0 / 80.9 ->
+# 76.8 / 40.8 / 31.3 / 83.2; 20 steps with the dual update 88.6 / 44.9 / 39.8 / 88.6 and 76.1 / 39.5 /
+# 30.05 / 81.8 (docs/results.md, "The Panda without the dual update").
 arms:
   ur5:
     guidance_iterations: 2
@@ -178,3 +190,6 @@ arms:
     lambda_s: 0.25
     reach_steps_after_fit: 30
     reach_stop_alternating: true
+  panda:
+    eta_lambda: 0.0
+    guidance_after_fit: 20

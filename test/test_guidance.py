@@ -22,7 +22,7 @@ from armaware_ros.guidance.pose_gradient import (
     twist_step_to_vector,
     twist_to_vector_gradient,
 )
-from armaware_ros.guidance.start_noise import choose_start_noise
+from armaware_ros.guidance.start_noise import choice_schedule, choose_start_noise
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.model.normalization import PoseNormalizer
 from armaware_ros.scene.scene_file import load_scene
@@ -438,7 +438,7 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
 
     cloud = box_cloud((0.59, 0.0, 0.25))
     opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_steps=2, start_noise_pool="candidate",
-                                            start_noise_evaluator=0.0)
+                                            start_noise_evaluator=0.0, start_noise_inference_steps=None)
     ctx = corridor_sampler.context(cloud, None, opts)
     x_T = ctx.sampler.initial_noise(12, 5)
     chosen = choose_start_noise(ctx, x_T, 5, 3)
@@ -464,18 +464,21 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
             opts.replace(**{key: 0})
 
 
-def _judged_draws(ctx, x_T, seed: int, K: int):
-    """The K x B draws of choose_start_noise and, of their unguided samples, g (lambda_c 30) and the
-    evaluator's -log P(success), recomputed as the choice judges them."""
+def _judged_draws(ctx, x_T, seed: int, K: int, steps: int | None = None):
+    """The K x B draws of choose_start_noise and, of their unguided samples by a DDIM schedule of
+    `steps` (None: the options' start_noise_inference_steps, or the sampler's schedule where that
+    is null), g (lambda_c 30) and the evaluator's -log P(success), recomputed as the choice judges
+    them."""
     import torch.nn.functional as F
 
     from armaware_ros.guidance.start_noise import START_NOISE_SEED
 
     B = x_T.shape[0]
     draws = torch.cat([x_T] + [ctx.sampler.initial_noise(B, seed + START_NOISE_SEED + k) for k in range(1, K)])
+    scheduler = ctx.model.make_scheduler(steps or ctx.options.start_noise_inference_steps or len(ctx.sampler.timesteps))
     x = draws
-    for t in ctx.sampler.timesteps:
-        out = ctx.sampler.denoise_step(ctx.cond, x, t)
+    for t in scheduler.timesteps.tolist():
+        out = scheduler.step(ctx.sampler.predict_noise(ctx.cond, x, t), t, x)
         x = out.prev_sample
     x0 = out.pred_original_sample
     joints = ctx.hand_joints(x0)
@@ -501,6 +504,30 @@ def test_a_shared_start_noise_pool_keeps_the_lowest_g_of_all_draws(corridor_samp
     assert f[order].sum() <= f[rows].sum()
     with pytest.raises(ValueError, match="start_noise_pool"):
         shared.replace(start_noise_pool="global")
+
+
+def test_the_start_noise_choice_on_its_own_coarser_schedule_judges_its_samples(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_pool="shared",
+                                            start_noise_evaluator=0.0, lambda_c_init=30.0,
+                                            start_noise_inference_steps=3)
+    ctx = corridor_sampler.context(cloud, None, opts)
+    x_T = ctx.sampler.initial_noise(12, 5)
+    assert choice_schedule(ctx)[0] == ctx.model.make_scheduler(3).timesteps.tolist() == [999, 666, 332]
+    draws, f, _ = _judged_draws(ctx, x_T, 5, 3)
+    chosen = choose_start_noise(ctx, x_T, 5, 3)
+    assert torch.equal(chosen, draws[torch.argsort(f, stable=True)[:12]])
+    _, f_fine, _ = _judged_draws(ctx, x_T, 5, 3, steps=10)
+    assert not torch.allclose(f, f_fine)  # the 3-step samples are not the 10-step ones
+    # never more steps than the sampling's own: at T_N or above, the sampler's schedule itself
+    for n in (10, 12):
+        steps, scheduler = choice_schedule(corridor_sampler.context(cloud, None, opts.replace(
+            start_noise_inference_steps=n)))
+        assert scheduler is None and steps == corridor_sampler.grasp_sampler(10).timesteps
+    with pytest.raises(ValueError, match="start_noise_inference_steps"):
+        opts.replace(start_noise_inference_steps=0)
+    with pytest.raises(ValueError, match="start_noise_inference_steps"):
+        opts.replace(start_noise_steps=2)
 
 
 def test_the_start_noise_evaluator_adds_its_weighted_minus_log_p_to_g(corridor_sampler):
@@ -612,7 +639,8 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
     {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
-    {"start_noise_choices": 4, "start_noise_steps": 3},
+    {"start_noise_choices": 4, "start_noise_steps": 3, "start_noise_inference_steps": None},
+    {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": None},  # against the default 5
     {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):

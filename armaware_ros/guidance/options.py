@@ -52,6 +52,7 @@ class SamplerOptions:
     branch_per_step: bool = False
     start_noise_choices: int = 1
     start_noise_steps: int | None = None
+    start_noise_inference_steps: int | None = None
     start_noise_pool: str = "candidate"
     start_noise_evaluator: float = 0.0
     baseline_start_noise_choices: int = 1
@@ -121,6 +122,10 @@ class SamplerOptions:
         need(self.start_noise_pool in START_NOISE_POOL, "start_noise_pool", f"must be one of {START_NOISE_POOL}")
         need(self.start_noise_steps is None or 1 <= self.start_noise_steps <= self.num_inference_steps,
              "start_noise_steps", "must lie in [1, num_inference_steps] or be null (all steps)")
+        need(self.start_noise_inference_steps is None or self.start_noise_inference_steps >= 1,
+             "start_noise_inference_steps", "must be >= 1 or null (the sampler's schedule)")
+        need(self.start_noise_inference_steps is None or self.start_noise_steps is None,
+             "start_noise_inference_steps", "takes the choice's own schedule to the end: leave start_noise_steps null")
         need(self.evaluator_guidance >= 0, "evaluator_guidance", "must be >= 0")
         need(self.evaluator_guidance_after_fit is None or self.evaluator_guidance_after_fit >= 0,
              "evaluator_guidance_after_fit", "must be >= 0 or null")

@@ -4,13 +4,17 @@ The guidance is local: it turns near-feasible samples into feasible ones, and a 
 grasp the scene forbids from every nearby approach stays infeasible. With K > 1 choices
 (options.start_noise_choices for the guided sampler, baseline_start_noise_choices for RS, PD and
 PSR) each candidate draws K start noises (the first is the one it draws without the option),
-denoises them `start_noise_steps` DDIM steps without guidance (network calls only; null: all of
-them, so that x0_hat is the unguided sample itself) and keeps the one whose x0_hat has the lowest g
+denoises them without guidance (network calls only) and keeps the one whose x0_hat has the lowest g
 (the constraints the options switch on, lambda_c = lambda_c_init, joint proximity with q_cur),
 plus start_noise_evaluator w times -log P(success) of the model's grasp evaluator at the
 regressor's joints where w > 0: one constraint evaluation (and one evaluator call) of K x B
 poses. The method then starts from the kept noise as it would from its own. RS with the same
 choice is the control for what the choice alone buys.
+
+The draws are denoised over the whole of a DDIM schedule of start_noise_inference_steps N of their
+own (5 by default: the draws are K x B rows, and their network calls are most of the choice's cost),
+so that x0_hat is an unguided sample; with N null or at least T_N, over the sampler's own schedule,
+its first start_noise_steps (null: all of them).
 
 start_noise_pool "candidate": each candidate keeps the best of its own K draws. "shared": the K x B
 draws are one pool and the B candidates start from its B best (lowest score first), so that a request
@@ -24,8 +28,22 @@ import torch
 import torch.nn.functional as F
 
 from armaware_ros.guidance.context import SamplingContext
+from armaware_ros.model.scheduler import DDIMScheduler
 
 START_NOISE_SEED = 104729  # offsets the further start noises' streams from the first's (same seed)
+
+
+def choice_schedule(ctx: SamplingContext) -> tuple[list[int], DDIMScheduler | None]:
+    """The timesteps the draws are denoised over and the scheduler that steps them (None: the
+    sampler's own): the first start_noise_steps of the sampler's schedule, or the whole of an
+    N-step schedule of the choice's own for start_noise_inference_steps N below T_N (the draws
+    are K x B rows: their network calls are most of the choice's cost)."""
+    o = ctx.options
+    own = ctx.sampler.timesteps
+    if o.start_noise_inference_steps is None or o.start_noise_inference_steps >= len(own):
+        return own[: o.start_noise_steps or len(own)], None
+    scheduler = ctx.model.make_scheduler(o.start_noise_inference_steps)
+    return [int(t) for t in scheduler.timesteps], scheduler
 
 
 def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: int) -> torch.Tensor:
@@ -42,8 +60,10 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
     flat = noises.reshape(K * B, -1)  # row k B + b
     x = flat
     with ctx.timer("start_noise"):
-        for t in ctx.sampler.timesteps[: o.start_noise_steps or len(ctx.sampler.timesteps)]:
-            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+        steps, scheduler = choice_schedule(ctx)
+        for t in steps:
+            out = (ctx.sampler.denoise_step(ctx.cond, x, t) if scheduler is None
+                   else scheduler.step(ctx.sampler.predict_noise(ctx.cond, x, t), t, x))
             x = out.prev_sample
         x0 = out.pred_original_sample
         joints = ctx.hand_joints(x0) if o.start_noise_evaluator > 0 else None
