@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
+import sys
 import time
+from pathlib import Path
 
 
 def main() -> None:
@@ -26,6 +29,7 @@ def main() -> None:
     p.add_argument("--candidates", type=int, default=1000)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--out", default=None, help="also write the rounds as JSON, with the command and the machine")
     args = p.parse_args()
 
     import torch
@@ -42,6 +46,7 @@ def main() -> None:
             p.error(f"variants must be guided[...] specs, got '{spec}'")
         variants[label] = options or None
     model = load_grasp_model(default_weights_path())
+    results = []
     for arm in args.arms.split(","):
         sampler, cloud, q_cur = request(arm, args.scene, model, steps=10, seed=0)
 
@@ -59,8 +64,16 @@ def main() -> None:
                 seconds, n = run(options, r)
                 best[label] = min(best[label], seconds)
                 feasible[label].append(n)
-        print(json.dumps({"arm": arm, "grasps_per_s": {k: round(args.candidates / v, 1) for k, v in best.items()},
-                          "feasible_per_round": feasible}), flush=True)
+        results.append({"arm": arm, "grasps_per_s": {k: round(args.candidates / v, 1) for k, v in best.items()},
+                        "feasible_per_round": feasible})
+        print(json.dumps(results[-1]), flush=True)
+    if args.out:
+        from armaware_ros.evaluation.machine import machine_description
+
+        report = {"command": "python bench/throughput_pair.py " + " ".join(map(shlex.quote, sys.argv[1:])),
+                  "candidates": args.candidates, "rounds": args.rounds, "threads": args.threads,
+                  "machine": machine_description(), "arms": results}
+        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
 
 
 if __name__ == "__main__":

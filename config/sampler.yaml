@@ -61,12 +61,11 @@ branch_per_step: false
 start_noise_choices: 8
 start_noise_steps: null
 # N below T_N: the draws are denoised by an N-step DDIM schedule of their own, to the end, instead of T_N's
-# (null: T_N's; start_noise_steps must then be null). 5 since the twenty-seventh session: half the choice's
-# network calls, the largest part of its cost; 40 objects, FR / GSR / OSR UR5 S1 96.25 / 56.9 / 92.5 ->
-# 95.25 / 56.2 / 92.5, S2 96.75 / 55.6 / 92.5 -> 96.25 / 57.4 / 92.5, Panda S1 75.0 / 48.7 / 87.5 -> 74.5 /
-# 48.0 / 92.5; 3 steps lost FR for the Panda (71.5) and GSR in S2 (53.0) (docs/results.md, "A coarser
-# schedule for the choice").
-start_noise_inference_steps: 5
+# (null: T_N's; start_noise_steps must then be null). 5 halves the choice's network calls, the largest part
+# of its cost, but its chosen start noises are slightly worse: 220 objects, SR 1-1.5 points lower in every
+# scene, OSR UR5 S1 / S2 90.45 / 90.9 -> 90.0 / 90.0, Panda S1 90.9 -> 89.55 (twenty-seventh session,
+# docs/results.md "A coarser schedule for the choice"). Off.
+start_noise_inference_steps: null
 # shared: the K x B draws of a request are one pool and its B candidates start from the pool's B best
 # (a candidate's draws may all be kept, another's none); candidate: each keeps the best of its own K.
 # shared since the twenty-fourth session, at the same cost: 40 objects, FR UR5 S1 88.0 -> 90.75 %,

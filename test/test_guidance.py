@@ -79,8 +79,9 @@ def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
     # config/sampler.yaml, arms.ur5
     ur5_keys = (0.05, 2.0, 1, 20, 0.25, 2, 0.0)
     assert arm_keys(load_sampler_options(arm="ur5")) == ur5_keys
-    panda = (0.1, 0.2, 0, 5, 1.0, 5, 300.0)
-    assert arm_keys(load_sampler_options(arm="panda")) == arm_keys(load_sampler_options()) == panda
+    # arms.panda: no dual update, 20 steps after the fit (twenty-seventh session); the rest the top level's
+    assert arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0, 5, 300.0)
+    assert arm_keys(load_sampler_options(arm="panda")) == (0.1, 0.2, 0, 20, 1.0, 5, 0.0)
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
     assert arm_keys(sampler.options) == ur5_keys
     cloud = box_cloud((0.59, 0.0, 0.25))
@@ -438,7 +439,7 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
 
     cloud = box_cloud((0.59, 0.0, 0.25))
     opts = corridor_sampler.options.replace(start_noise_choices=3, start_noise_steps=2, start_noise_pool="candidate",
-                                            start_noise_evaluator=0.0, start_noise_inference_steps=None)
+                                            start_noise_evaluator=0.0)
     ctx = corridor_sampler.context(cloud, None, opts)
     x_T = ctx.sampler.initial_noise(12, 5)
     chosen = choose_start_noise(ctx, x_T, 5, 3)
@@ -639,8 +640,8 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
     {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
-    {"start_noise_choices": 4, "start_noise_steps": 3, "start_noise_inference_steps": None},
-    {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": None},  # against the default 5
+    {"start_noise_choices": 4, "start_noise_steps": 3},
+    {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": 5},
     {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):

@@ -11,10 +11,11 @@ regressor's joints where w > 0: one constraint evaluation (and one evaluator cal
 poses. The method then starts from the kept noise as it would from its own. RS with the same
 choice is the control for what the choice alone buys.
 
-The draws are denoised over the whole of a DDIM schedule of start_noise_inference_steps N of their
-own (5 by default: the draws are K x B rows, and their network calls are most of the choice's cost),
-so that x0_hat is an unguided sample; with N null or at least T_N, over the sampler's own schedule,
-its first start_noise_steps (null: all of them).
+The draws are denoised over the sampler's own schedule, its first start_noise_steps (null, the
+default: all of them, so that x0_hat is the unguided sample itself), or with start_noise_inference_steps
+N below T_N over the whole of an N-step DDIM schedule of their own: the draws are K x B rows and
+their network calls are most of the choice's cost, but the choice made on the coarser samples is
+slightly worse (docs/results.md, "A coarser schedule for the choice").
 
 start_noise_pool "candidate": each candidate keeps the best of its own K draws. "shared": the K x B
 draws are one pool and the B candidates start from its B best (lowest score first), so that a request
