@@ -62,9 +62,9 @@ start_noise_choices: 8
 start_noise_steps: null
 # N below T_N: the draws are denoised by an N-step DDIM schedule of their own, to the end, instead of T_N's
 # (null: T_N's; start_noise_steps must then be null). 5 halves the choice's network calls, the largest part
-# of its cost, but its chosen start noises are slightly worse: 220 objects, SR 1-1.5 points lower in every
-# scene, OSR UR5 S1 / S2 90.45 / 90.9 -> 90.0 / 90.0, Panda S1 90.9 -> 89.55 (twenty-seventh session,
-# docs/results.md "A coarser schedule for the choice"). Off.
+# of its cost, but its chosen start noises are slightly worse: 220 objects, SR lower in five of seven
+# scenes (by up to 2.0 points) and OSR in six (by 0.45-1.4: UR5 S1 / S2 90.45 / 90.9 -> 90.0 / 90.0, Panda
+# S1 90.9 -> 89.55; twenty-seventh session, docs/results.md "A coarser schedule for the choice"). Off.
 start_noise_inference_steps: null
 # shared: the K x B draws of a request are one pool and its B candidates start from the pool's B best
 # (a candidate's draws may all be kept, another's none); candidate: each keeps the best of its own K.

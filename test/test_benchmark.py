@@ -53,6 +53,33 @@ def test_two_object_run_writes_json_table_and_plot_and_resumes(tmp_path, capsys)
     assert json.loads(out.read_text())["machines"] == {machine_tag(): 3, "Other CPU, AVX512, 2 cores": 1}
 
 
+def test_cached_results_made_with_other_options_are_computed_again(tmp_path, capsys):
+    from armaware_ros.evaluation.benchmark import method_stamps
+
+    methods = [parse_method_spec(s) for s in ("guided", "guided[kappa=100.0]", "guided[kappa=50]", "rs")]
+    a = method_stamps("ur5", methods, "synthetic", 3, True)
+    assert a["guided"] == a["guided[kappa=100.0]"] != a["guided[kappa=50]"]  # the options resolved, not the spec
+    no_gsr = method_stamps("ur5", methods, "synthetic", 3, False)
+    assert a["guided"] != a["rs"] != no_gsr["rs"]
+    assert a["guided"] != method_stamps("panda", methods, "synthetic", 3, True)["guided"]  # the arms: entry
+    work = tmp_path / "work"
+    args = ["--arm", "ur5", "--scene", "s2", "--objects", "2", "--grasps-per-object", "3", "--synthetic-model",
+            "--work", str(work), "--no-plot", "--no-gsr", "--methods", "rs", "--out", str(tmp_path / "rs.json")]
+    assert main(args) == 0
+    first = work / "object_0000.json"
+    cached = json.loads(first.read_text())
+    fresh = cached["rs"]
+    # as if made under other defaults: a planted figure and another stamp
+    cached["rs"] = {**fresh, "reach_feasible": [not v for v in fresh["reach_feasible"]]}
+    cached["stamps"]["rs"] = "0" * 16
+    first.write_text(json.dumps(cached))
+    capsys.readouterr()
+    assert main(args) == 0
+    assert "rs: 1 cached per-object results" in capsys.readouterr().err
+    again = json.loads(first.read_text())
+    assert again["rs"]["reach_feasible"] == fresh["reach_feasible"] and again["stamps"]["rs"] == no_gsr["rs"]
+
+
 def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):
     work = tmp_path / "work"
     common = ["--arm", "ur5", "--scene", "s2", "--objects", "2", "--grasps-per-object", "3", "--synthetic-model",

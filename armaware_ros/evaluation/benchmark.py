@@ -80,6 +80,26 @@ def parse_method_spec(spec: str) -> tuple[str, str, dict]:
     return spec, method, overrides
 
 
+def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, grasps: int, gsr: bool) -> dict:
+    """label -> a digest of what a method's per-object results depend on besides the object: the
+    sampler options it resolves to for the arm (config/sampler.yaml with its arms: entry, then the
+    spec's overrides), the weights' bytes, the grasps per object and whether GSR is judged. A cached
+    result whose stamp differs (the defaults changed, other weights) is computed again instead of
+    being reported under the same label."""
+    import hashlib
+    from dataclasses import asdict
+
+    from armaware_ros.guidance.options import load_sampler_options
+
+    weights = "synthetic" if model == "synthetic" else hashlib.sha1(Path(model).read_bytes()).hexdigest()
+    stamps = {}
+    for label, method, overrides in methods:
+        what = {"method": method, "options": asdict(load_sampler_options(arm=arm, **overrides)),
+                "weights": weights, "grasps": grasps, "gsr": gsr}
+        stamps[label] = hashlib.sha1(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return stamps
+
+
 def split_methods(text: str) -> list[str]:
     """Split on commas outside brackets."""
     out, depth, cur = [], 0, ""
@@ -399,7 +419,8 @@ def main(argv: list[str] | None = None) -> int:
     short = bench.name.split("_")[0]
     work = Path(args.work) if args.work else REPO_ROOT / ".cache" / "bench" / f"{args.arm}_{short}_{args.tag}"
     work.mkdir(parents=True, exist_ok=True)
-    tasks, results = [], []
+    stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr)
+    tasks, results, stale = [], [], {}
     for k, e in enumerate(entries):
         path = work / f"object_{k:04d}.json"
         previous = {}
@@ -407,7 +428,11 @@ def main(argv: list[str] | None = None) -> int:
             previous = json.loads(path.read_text())
             if previous["meta"]["object"] != e.id:
                 previous = {}
-        missing = [m for m in methods if m[0] not in previous]
+        done = previous.get("stamps", {})
+        for label in labels:
+            if label in previous and done.get(label) != stamps[label]:
+                stale[label] = stale.get(label, 0) + 1
+        missing = [m for m in methods if m[0] not in previous or done.get(m[0]) != stamps[m[0]]]
         if not missing:
             results.append(previous)
             continue
@@ -417,10 +442,14 @@ def main(argv: list[str] | None = None) -> int:
                       "methods": missing, "entry": e.to_json(), "index": k, "seed": args.seed,
                       "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path),
                       "previous": previous})
+    for label, n in stale.items():
+        print(f"{label}: {n} cached per-object results in {work} were made with other sampler options, weights "
+              f"or protocol (grasps per object, GSR): computed again", file=sys.stderr, flush=True)
     progress = Progress(len(entries), len(results))
 
     def on_result(task, result):
         result = {**task["previous"], **result}
+        result["stamps"] = {**task["previous"].get("stamps", {}), **{m[0]: stamps[m[0]] for m in task["methods"]}}
         tmp = Path(task["path"] + ".tmp")
         tmp.write_text(json.dumps(result))
         tmp.replace(task["path"])
