@@ -19,7 +19,7 @@ grasp_server:
     lambda_c: -1.0               # < 0: take lambda_c from the sampler config
     lambda_s: -1.0               # < 0: take lambda_s from the sampler config
     guidance_iterations: -1      # < 1: take guidance_iterations from the sampler config
-    guidance_after_fit: -1       # < 0: take guidance_after_fit from the sampler config (UR5 20, Panda 5); 0: off (docs/service.md)
+    guidance_after_fit: -1       # < 0: take guidance_after_fit from the sampler config (UR5 20, Panda 20); 0: off (docs/service.md)
     reach_steps_after_fit: -1    # < 0: from the sampler config; then more steps for those still out of reach
     start_noise_choices: -1      # < 1: from the sampler config (8); start noises each guided candidate chooses from
     start_noise_pool: ""         # empty: from the sampler config (shared); shared | candidate
