@@ -76,6 +76,10 @@ def test_cached_results_made_with_other_options_are_computed_again(tmp_path, cap
     capsys.readouterr()
     assert main(args) == 0
     assert "rs: 1 cached per-object results" in capsys.readouterr().err
+    del cached["stamps"]  # a file from before the stamps: computed again too
+    first.write_text(json.dumps(cached))
+    assert main(args) == 0
+    assert "have no stamp or another one" in capsys.readouterr().err
     again = json.loads(first.read_text())
     assert again["rs"]["reach_feasible"] == fresh["reach_feasible"] and again["stamps"]["rs"] == no_gsr["rs"]
 

@@ -49,7 +49,7 @@ def choice_schedule(ctx: SamplingContext) -> tuple[list[int], DDIMScheduler | No
 
 def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: int) -> torch.Tensor:
     """x_T (B, 9), the candidates' own start noise -> (B, 9): per candidate the best of its `choices`
-    start noises by the score at x0_hat after options.start_noise_steps steps, or with
+    start noises by the score at x0_hat at the end of the choice's schedule (choice_schedule), or with
     start_noise_pool "shared" the B best of all choices x B, lowest score first (x_T itself for
     choices 1)."""
     o = ctx.options
