@@ -524,7 +524,8 @@ def test_the_start_noise_choice_on_its_own_coarser_schedule_judges_its_samples(c
     for n in (10, 12):
         steps, scheduler = choice_schedule(corridor_sampler.context(cloud, None, opts.replace(
             start_noise_inference_steps=n)))
-        assert scheduler is None and steps == corridor_sampler.grasp_sampler(10).timesteps
+        own = corridor_sampler.grasp_sampler(10)
+        assert scheduler is own.scheduler and steps == own.timesteps
     with pytest.raises(ValueError, match="start_noise_inference_steps"):
         opts.replace(start_noise_inference_steps=0)
     with pytest.raises(ValueError, match="start_noise_inference_steps"):

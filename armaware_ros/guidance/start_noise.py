@@ -34,15 +34,15 @@ from armaware_ros.model.scheduler import DDIMScheduler
 START_NOISE_SEED = 104729  # offsets the further start noises' streams from the first's (same seed)
 
 
-def choice_schedule(ctx: SamplingContext) -> tuple[list[int], DDIMScheduler | None]:
-    """The timesteps the draws are denoised over and the scheduler that steps them (None: the
-    sampler's own): the first start_noise_steps of the sampler's schedule, or the whole of an
-    N-step schedule of the choice's own for start_noise_inference_steps N below T_N (the draws
-    are K x B rows: their network calls are most of the choice's cost)."""
+def choice_schedule(ctx: SamplingContext) -> tuple[list[int], DDIMScheduler]:
+    """The timesteps the draws are denoised over and the scheduler that steps them: the first
+    start_noise_steps of the sampler's own schedule, or the whole of an N-step schedule of the
+    choice's own for start_noise_inference_steps N below T_N (the draws are K x B rows: their
+    network calls are most of the choice's cost)."""
     o = ctx.options
     own = ctx.sampler.timesteps
     if o.start_noise_inference_steps is None or o.start_noise_inference_steps >= len(own):
-        return own[: o.start_noise_steps or len(own)], None
+        return own[: o.start_noise_steps or len(own)], ctx.sampler.scheduler
     scheduler = ctx.model.make_scheduler(o.start_noise_inference_steps)
     return [int(t) for t in scheduler.timesteps], scheduler
 
@@ -63,8 +63,7 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
     with ctx.timer("start_noise"):
         steps, scheduler = choice_schedule(ctx)
         for t in steps:
-            out = (ctx.sampler.denoise_step(ctx.cond, x, t) if scheduler is None
-                   else scheduler.step(ctx.sampler.predict_noise(ctx.cond, x, t), t, x))
+            out = scheduler.step(ctx.sampler.predict_noise(ctx.cond, x, t), t, x)
             x = out.prev_sample
         x0 = out.pred_original_sample
         joints = ctx.hand_joints(x0) if o.start_noise_evaluator > 0 else None
