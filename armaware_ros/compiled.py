@@ -53,6 +53,8 @@ class CompiledFunction:
             # call from eager code would run uncompiled.
             return self.fn(*args, **kwargs)
         if self._compiled is None:
+            # the first call traces and compiles: a long pause that would otherwise look like a hang
+            log.info("compiling %s on its first call (tens of seconds on a 2-core CPU)", self.what)
             self._compiled = torch.compile(self.fn, dynamic=self.dynamic, options=self.options)
         if self._compiled is not False:
             try:

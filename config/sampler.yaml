@@ -49,6 +49,12 @@ self_recurrence_noise: fresh
 # 536-670 grasps/s but FR 5-6 points lower (a Panda branch is a q7 sample). docs/results.md,
 # "Branch per step". Off by default.
 branch_per_step: false
+# true: within a denoising step, a candidate that a guidance iteration's evaluation finds feasible (sphere
+# / IK verdict) takes no further iteration of that step, and the further evaluations take only the others
+# (the first iteration, the paper's one step, still moves every candidate). Panda, 1000 candidates,
+# paired (bench/throughput_pair.py, twenty-eighth session): 276 -> 290 grasps/s eager, 392 -> 423
+# compiled, feasible 891 -> 904 of 1000 (docs/results.md, "Twenty-eighth session").
+iterations_until_feasible: false
 # The start noise chosen from start_noise_choices draws per candidate (guided only; the paper's "improved
 # initial sampling", its future work): each draw is denoised start_noise_steps DDIM steps without guidance
 # (null: all, so x0_hat is the unguided sample) and the one with the lowest g is kept, then the guided

@@ -14,6 +14,7 @@ import torch
 from armaware_ros.evaluation.synthetic_model import box_cloud, synthetic_grasp_model
 from armaware_ros.guidance import ArmAwareSampler, load_sampler_options
 from armaware_ros.guidance.arm_value import ArmConstraints, CostWeights
+from armaware_ros.guidance.denoising import iterations_rows, pose_guidance
 from armaware_ros.guidance.pose_gradient import (
     apply_twist,
     gradient_at_pivot,
@@ -644,12 +645,71 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"start_noise_choices": 4, "start_noise_steps": 3},
     {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": 5},
     {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
+    {"guidance_iterations": 5, "iterations_until_feasible": True},  # against 5 iterations (the UR5's: 2)
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))
-    base = corridor_sampler.sample(cloud, num_candidates=16, seed=2)
+    base_options = {"guidance_iterations": 5} if "iterations_until_feasible" in change else None
+    base = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=base_options)
     other = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options=change)
     assert not np.allclose(base.pose_vectors, other.pose_vectors), change
+
+
+def _counting(evaluate, rows: list):
+    """`evaluate` that appends the number of candidates of each call to `rows`."""
+    def counted(x, *args, **kwargs):
+        rows.append(x.shape[0])
+        return evaluate(x, *args, **kwargs)
+    return counted
+
+
+def test_iterations_until_feasible_stop_each_candidate_at_its_first_feasible_pose(corridor_sampler):
+    """With iterations_until_feasible a candidate that an iteration finds feasible takes no further
+    step; the others take the steps they take without the option, and only they are evaluated."""
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    plain = corridor_sampler.options.replace(guidance_iterations=4, eta_lambda=0.0)
+    until = plain.replace(iterations_until_feasible=True)
+    v = torch.as_tensor(corridor_sampler.sample(cloud, num_candidates=64, seed=4, method="rs",
+                                                options={"fit_to_cloud": False}).pose_vectors).float()
+    lam = torch.full((64,), plain.lambda_c_init, dtype=torch.float64)
+    moves, evaluated = {}, {}
+    for name, opts in (("plain", plain), ("until", until)):
+        ctx = corridor_sampler.context(cloud, None, opts)
+        value = ctx.evaluate(v, lam, gradient=True)
+        ctx.evaluate = _counting(ctx.evaluate, evaluated.setdefault(name, []))
+        moves[name] = pose_guidance(ctx, v, value, lam, 1.0, step=0)[0]
+    # the trajectory without the option, iteration by iteration: the first feasible pose of each candidate
+    # the steps without the option, one by one: which candidates the first evaluated pose makes
+    # feasible, and which no evaluated pose does
+    ctx = corridor_sampler.context(cloud, None, plain)
+    moved, value = v, ctx.evaluate(v, lam, gradient=True)
+    never = torch.ones(64, dtype=torch.bool)
+    for j in range(plain.guidance_iterations - 1):
+        moved = moved + ctx.pose_step(ctx.guidance_gradient(value, lam, moved), moved, 0).to(v.dtype)
+        value = ctx.evaluate(moved, lam, gradient=True)
+        if j == 0:
+            first_feasible, first_move = ctx.feasible(value), moved - v
+        never &= ~ctx.feasible(value)
+    assert first_feasible.any() and never.any()
+    torch.testing.assert_close(moves["until"][first_feasible], first_move[first_feasible], rtol=0, atol=1e-7)
+    assert not torch.allclose(moves["plain"][first_feasible], first_move[first_feasible])
+    torch.testing.assert_close(moves["until"][never], moves["plain"][never], rtol=1e-5, atol=1e-6)
+    assert evaluated["plain"] == [64] * 3
+    assert evaluated["until"][0] == 64 and evaluated["until"][1] == int((~first_feasible).sum())
+    assert sum(evaluated["until"]) < sum(evaluated["plain"])
+
+
+def test_iterations_rows_keep_whole_batches_where_splitting_would_compile():
+    active = torch.zeros(1000, dtype=torch.bool)
+    active[:300] = True
+    assert torch.equal(iterations_rows(active, compiled=False), torch.arange(300))
+    assert torch.equal(iterations_rows(active, compiled=True), torch.arange(300))
+    active[255:] = False  # below PRUNE_MIN_POSES: the compiled evaluation would change graphs
+    assert iterations_rows(active, compiled=True) is None and iterations_rows(active, compiled=False).numel() == 255
+    one = torch.zeros(40, dtype=torch.bool)
+    one[7] = True  # a batch of one compiles the eager evaluation's helpers again
+    assert iterations_rows(one, compiled=False) is None
+    assert iterations_rows(torch.ones(40, dtype=torch.bool), compiled=False) is None  # nothing to drop
 
 
 def test_joint_proximity_options_change_the_result(corridor_sampler):

@@ -8,9 +8,11 @@ times cheaper per sphere than `Scene.distance` in eager mode, and no pruning
 bookkeeping (armaware_ros.constraints.clearance prunes; it is the path for mesh
 obstacles and for when no compiler is available).
 
-Compilation takes some 15 s the first time on this CPU (4 s when torch's cache in
-/tmp/torchinductor_<user> already holds it) and again for a new combination of obstacle
-kinds or a batch of one configuration; a first call on a typical batch does it ahead of time.
+Compilation takes some 15 s the first time in a process on this CPU, even when torch's cache in
+/tmp/torchinductor_<user> already holds the code (twenty-eighth session, one thread: 14 s, about 6 s
+of it torch.compile's own first use; dynamo's tracing is most of the rest), and again for a new
+combination of obstacle kinds or frame counts (a fresh process's first 1000-candidate Panda request:
+four compilations, 25 of its 35 s); a first call on a typical batch does it ahead of time.
 """
 
 from __future__ import annotations

@@ -302,7 +302,7 @@ class SamplingContext:
                 B = x0.shape[0]
                 keep, both = self._keeps_feasibility(x_fit, q_fit, x0, joints, lam, poses=torch.cat([X_fit, X]),
                                                      collides=collides)
-                val_fit, val_raw = _rows(both, slice(0, B)), _rows(both, slice(B, 2 * B))
+                val_fit, val_raw = rows_of(both, slice(0, B)), rows_of(both, slice(B, 2 * B))
                 x0 = torch.where(keep[:, None], x_fit, x0)
                 joints = torch.where(keep[:, None], q_fit, joints)
                 X = torch.where(keep[:, None, None], X_fit, X)
@@ -348,8 +348,8 @@ class SamplingContext:
         )
 
 
-def _rows(value: ArmValue, rows: slice) -> ArmValue:
-    """The candidates `rows` of an evaluation."""
+def rows_of(value: ArmValue, rows: slice | torch.Tensor) -> ArmValue:
+    """The candidates `rows` (a slice or indices) of an evaluation."""
     return ArmValue(**{f.name: None if (x := getattr(value, f.name)) is None else x[rows]
                        for f in dataclasses.fields(ArmValue)})
 

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import torch
 
-from armaware_ros.guidance.context import History, SamplingContext
+from armaware_ros.guidance.arm_value import PRUNE_MIN_POSES
+from armaware_ros.guidance.context import History, SamplingContext, rows_of
 from armaware_ros.guidance.options import SamplerOptions
 
 
@@ -110,18 +111,48 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
     index (its rotation clip, SamplerOptions.rotation_clip). Each further step
     re-evaluates g at the moved pose and updates lambda_c again (eq. weight update); with
     branch_per_step at the IK branch of q* that `value` chose (Algorithm 1 picks q* once per
-    denoising step), otherwise over the whole IK set again. Returns the change of v and the
-    updated lambda_c."""
+    denoising step), otherwise over the whole IK set again. With iterations_until_feasible a
+    candidate that an iteration's evaluation finds feasible (sphere / IK verdict) takes no further
+    step in this denoising step, and the further evaluations take only the others (iterations_rows).
+    Returns the change of v and the updated lambda_c."""
     o = ctx.options
-    moved, grad_twist = v, ctx.guidance_gradient(value, lam, v)
+    moved, lam = v.clone(), lam.clone()
+    grad_twist = ctx.guidance_gradient(value, lam, v)
     branch = value.branch if o.branch_per_step else None
+    rows: slice | torch.Tensor = slice(None)  # the candidates evaluated, and moved where `active`
+    active = None  # None: all of `rows`
     for j in range(o.guidance_iterations):
-        moved = moved + sched * ctx.pose_step(grad_twist, moved, step).to(v.dtype)
-        if j < o.guidance_iterations - 1:
-            val = ctx.evaluate(moved, lam, gradient=True, branch=branch)
-            lam = lam + o.eta_lambda * val.f_c
-            grad_twist = ctx.guidance_gradient(val, lam, moved)
+        move = sched * ctx.pose_step(grad_twist, moved[rows], step).to(v.dtype)
+        moved[rows] = moved[rows] + (move if active is None else torch.where(active[:, None], move, 0.0))
+        if j == o.guidance_iterations - 1:
+            break
+        val = ctx.evaluate(moved[rows], lam[rows], gradient=True, branch=None if branch is None else branch[rows])
+        if o.iterations_until_feasible:
+            still = ~ctx.feasible(val) if active is None else active & ~ctx.feasible(val)
+            if not still.any():
+                break
+            lam[rows] = torch.where(still, lam[rows] + o.eta_lambda * val.f_c, lam[rows])
+            keep = iterations_rows(still, compiled=o.compile_constraints)
+            if keep is not None:
+                rows = keep if isinstance(rows, slice) else rows[keep]
+                still, val = still[keep], rows_of(val, keep)
+            active = still
+        else:
+            lam[rows] = lam[rows] + o.eta_lambda * val.f_c
+        grad_twist = ctx.guidance_gradient(val, lam[rows], moved[rows])
     return moved - v, lam
+
+
+def iterations_rows(active: torch.Tensor, compiled: bool) -> torch.Tensor | None:
+    """Which of the evaluated candidates the next iteration evaluates (None: all of them, the inactive
+    ones unmoved): the active ones, unless fewer than two (an evaluation of one row compiles the eager
+    evaluation's compiled helpers again: dynamo specializes size one) or, with compile_constraints,
+    fewer than PRUNE_MIN_POSES, where the compiled evaluation changes graphs and a new one compiles in
+    the middle of a request (the service's tens of candidates are never split)."""
+    count = int(active.sum())
+    if count < 2 or (compiled and count < PRUNE_MIN_POSES) or count == active.shape[0]:
+        return None
+    return active.nonzero().squeeze(-1)
 
 
 def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch.Tensor) -> torch.Tensor:

@@ -46,6 +46,7 @@ class SamplerOptions:
     guided_steps: int | None = None
     unguided_final_steps: int = 0
     guidance_iterations: int = 5
+    iterations_until_feasible: bool = False
     self_recurrence: int = 0
     self_recurrence_steps: int | None = None
     self_recurrence_noise: str = "fresh"
