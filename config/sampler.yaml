@@ -52,8 +52,9 @@ branch_per_step: false
 # true: within a denoising step, a candidate that a guidance iteration's evaluation finds feasible (sphere
 # / IK verdict) takes no further iteration of that step, and the further evaluations take only the others
 # (the first iteration, the paper's one step, still moves every candidate). Panda, 1000 candidates,
-# paired (bench/throughput_pair.py, twenty-eighth session): 276 -> 290 grasps/s eager, 392 -> 423
-# compiled, feasible 891 -> 904 of 1000 (docs/results.md, "Twenty-eighth session").
+# paired twice (bench/throughput_pair.py, twenty-eighth session): 276 / 242 -> 290 / 281 grasps/s eager,
+# 392 / 386 -> 423 / 424 compiled, feasible 891 -> 904 of 1000 (docs/results.md, "Twenty-eighth
+# session"). The Panda's default (arms), not the UR5's.
 iterations_until_feasible: false
 # The start noise chosen from start_noise_choices draws per candidate (guided only; the paper's "improved
 # initial sampling", its future work): each draw is denoised start_noise_steps DDIM steps without guidance
@@ -184,6 +185,11 @@ psr_step: 0.05                 # PSR: step size on grad g in the normalized pose
 # / SR / OSR, S1 74.5 / 48.1 / 35.8 / 86.4 -> 83.3 / 47.5 / 39.55 / 90.9, S4 67.2 / 41.6 / 28.0 / 80.9 ->
 # 76.8 / 40.8 / 31.3 / 83.2; 20 steps with the dual update 88.6 / 44.9 / 39.8 / 88.6 and 76.1 / 39.5 /
 # 30.05 / 81.8 (docs/results.md, "The Panda without the dual update").
+# Since the twenty-eighth session the Panda's iterations end, per candidate and denoising step, at the
+# first that finds it feasible (iterations_until_feasible): 220 objects, S1 / S4 FR 83.3 / 76.8 -> 84.1 /
+# 77.0 %, SR 39.55 / 31.3 -> 40.1 / 32.0, OSR 90.9 / 83.2 -> 90.0 / 84.1, 8-10 % more compiled grasps
+# per second paired (docs/results.md, "Twenty-eighth session"). The UR5's 2 iterations keep the earlier
+# behaviour (one pair: 5 % faster compiled, 6 % slower eager; its tables not rerun).
 arms:
   ur5:
     guidance_iterations: 2
@@ -198,3 +204,4 @@ arms:
   panda:
     eta_lambda: 0.0
     guidance_after_fit: 20
+    iterations_until_feasible: true

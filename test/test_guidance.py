@@ -75,14 +75,15 @@ def test_options_defaults_overrides_and_errors():
 def test_shipped_per_arm_options_and_the_sampler_uses_its_arms(ur5):
     def arm_keys(o):
         return (o.guidance_length, o.max_step_rad, o.unguided_final_steps, o.guidance_after_fit, o.lambda_s,
-                o.guidance_iterations, o.eta_lambda)
+                o.guidance_iterations, o.eta_lambda, o.iterations_until_feasible)
 
     # config/sampler.yaml, arms.ur5
-    ur5_keys = (0.05, 2.0, 1, 20, 0.25, 2, 0.0)
+    ur5_keys = (0.05, 2.0, 1, 20, 0.25, 2, 0.0, False)
     assert arm_keys(load_sampler_options(arm="ur5")) == ur5_keys
-    # arms.panda: no dual update, 20 steps after the fit (twenty-seventh session); the rest the top level's
-    assert arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0, 5, 300.0)
-    assert arm_keys(load_sampler_options(arm="panda")) == (0.1, 0.2, 0, 20, 1.0, 5, 0.0)
+    # arms.panda: no dual update, 20 steps after the fit (twenty-seventh session), iterations until
+    # feasible (twenty-eighth); the rest the top level's
+    assert arm_keys(load_sampler_options()) == (0.1, 0.2, 0, 5, 1.0, 5, 300.0, False)
+    assert arm_keys(load_sampler_options(arm="panda")) == (0.1, 0.2, 0, 20, 1.0, 5, 0.0, True)
     sampler = ArmAwareSampler(synthetic_grasp_model(), ur5, "s1_corridor")
     assert arm_keys(sampler.options) == ur5_keys
     cloud = box_cloud((0.59, 0.0, 0.25))
