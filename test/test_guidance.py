@@ -64,7 +64,7 @@ def test_options_defaults_overrides_and_errors():
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
                      ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0),
-                     ("self_recurrence", -1), ("self_recurrence_steps", -1),
+                     ("unguided_first_steps", -1), ("self_recurrence", -1), ("self_recurrence_steps", -1),
                      ("self_recurrence_noise", "none")):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
@@ -126,6 +126,8 @@ def test_guided_denoising_steps():
     assert all(o.guides_step(i) for i in range(10))
     assert [i for i in range(10) if o.replace(unguided_final_steps=2).guides_step(i)] == list(range(8))
     assert [i for i in range(10) if o.replace(guided_steps=3).guides_step(i)] == [0, 1, 2]
+    assert [i for i in range(10) if o.replace(unguided_first_steps=3, unguided_final_steps=1).guides_step(i)] == \
+        [3, 4, 5, 6, 7, 8]
     assert not any(o.replace(guided_steps=9, unguided_final_steps=10).guides_step(i) for i in range(10))
 
 
@@ -647,6 +649,7 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": 5},
     {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
     {"guidance_iterations": 5, "iterations_until_feasible": True},  # against 5 iterations (the UR5's: 2)
+    {"unguided_first_steps": 3},
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))

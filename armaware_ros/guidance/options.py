@@ -45,6 +45,7 @@ class SamplerOptions:
     guidance_pivot: str = "object"
     guided_steps: int | None = None
     unguided_final_steps: int = 0
+    unguided_first_steps: int = 0
     guidance_iterations: int = 5
     iterations_until_feasible: bool = False
     self_recurrence: int = 0
@@ -111,6 +112,7 @@ class SamplerOptions:
         need(self.guidance_pivot in GUIDANCE_PIVOT, "guidance_pivot", f"must be one of {GUIDANCE_PIVOT}")
         need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
         need(self.unguided_final_steps >= 0, "unguided_final_steps", "must be >= 0")
+        need(self.unguided_first_steps >= 0, "unguided_first_steps", "must be >= 0")
         need(self.guidance_iterations >= 1, "guidance_iterations", "must be >= 1")
         need(self.self_recurrence >= 0, "self_recurrence", "must be >= 0")
         need(self.self_recurrence_steps is None or self.self_recurrence_steps >= 0, "self_recurrence_steps",
@@ -177,8 +179,9 @@ class SamplerOptions:
 
     def guides_step(self, step: int) -> bool:
         """Whether denoising step `step` (0 = the first of num_inference_steps) is guided:
-        within the first guided_steps and before the last unguided_final_steps."""
-        return ((self.guided_steps is None or step < self.guided_steps)
+        after the first unguided_first_steps, within the first guided_steps and before the last
+        unguided_final_steps."""
+        return (step >= self.unguided_first_steps and (self.guided_steps is None or step < self.guided_steps)
                 and step < self.num_inference_steps - self.unguided_final_steps)
 
     def recurrences(self, step: int) -> int:
