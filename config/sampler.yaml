@@ -98,9 +98,10 @@ evaluator_guidance: 0.0
 evaluator_guidance_after_fit: null
 guided_steps: null             # guide only the first N denoising steps (null: all)
 unguided_final_steps: 0        # (the UR5's: 1, arms) leave the last N denoising steps to the model, unguided (docs/results.md, "Unguided final step")
-unguided_first_steps: 0        # leave the first N denoising steps to the model, unguided: the chosen start noise's unguided sample
-                               #   is near feasible already, and an unguided step costs no constraint evaluation (pilot:
-                               #   docs/results.md, "Twenty-eighth session")
+unguided_first_fraction: 0.4   # leave this share of the first denoising steps (rounded down: 4 of 10, 2 of the fast mode's 5) to
+                               #   the model, unguided: the chosen start noise's unguided sample is near feasible already, and an
+                               #   unguided step costs no constraint evaluation (0.4 since the twenty-eighth session, docs/results.md
+                               #   "Twenty-eighth session"; 0: every step guided)
 lambda_c_init: 30.0            # initial constraint weight lambda_c
 eta_lambda: 300.0              # dual learning rate: lambda_c += eta_lambda * f_c(x, q*) after each step (the UR5's and the Panda's: 0, arms)
 alpha: 0.7                     # f_c = alpha f_reach + (1 - alpha) f_colli; 0.7 from the B sweep (docs/results.md)

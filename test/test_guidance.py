@@ -64,7 +64,7 @@ def test_options_defaults_overrides_and_errors():
     for key, bad in (("guidance_space", "twist"), ("guidance_pivot", "palm"), ("apply_at", "x1"),
                      ("step_schedule", "cosine"), ("guidance_iterations", 0), ("max_step_m", 0.0),
                      ("max_step_rad_end", 0.0), ("unguided_final_steps", -1), ("max_step_m_after_fit", 0.0),
-                     ("unguided_first_steps", -1), ("self_recurrence", -1), ("self_recurrence_steps", -1),
+                     ("unguided_first_fraction", 1.0), ("self_recurrence", -1), ("self_recurrence_steps", -1),
                      ("self_recurrence_noise", "none")):
         with pytest.raises(ValueError, match=key):
             o.replace(**{key: bad})
@@ -122,17 +122,21 @@ def test_translation_clip_after_the_fit():
 
 
 def test_guided_denoising_steps():
-    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_final_steps=0)
+    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_first_fraction=0.0,
+                             unguided_final_steps=0)
     assert all(o.guides_step(i) for i in range(10))
     assert [i for i in range(10) if o.replace(unguided_final_steps=2).guides_step(i)] == list(range(8))
     assert [i for i in range(10) if o.replace(guided_steps=3).guides_step(i)] == [0, 1, 2]
-    assert [i for i in range(10) if o.replace(unguided_first_steps=3, unguided_final_steps=1).guides_step(i)] == \
-        [3, 4, 5, 6, 7, 8]
+    assert [i for i in range(10) if o.replace(unguided_first_fraction=0.4, unguided_final_steps=1).guides_step(i)] == \
+        [4, 5, 6, 7, 8]
+    assert [i for i in range(5) if o.replace(num_inference_steps=5, unguided_first_fraction=0.4).guides_step(i)] == \
+        [2, 3, 4]
     assert not any(o.replace(guided_steps=9, unguided_final_steps=10).guides_step(i) for i in range(10))
 
 
 def test_self_recurrence_rounds_per_step():
-    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_final_steps=1, self_recurrence=2)
+    o = load_sampler_options(num_inference_steps=10, guided_steps=None, unguided_first_fraction=0.0,
+                             unguided_final_steps=1, self_recurrence=2)
     assert [o.recurrences(i) for i in range(10)] == [2] * 9 + [0]  # never at an unguided step
     assert [o.replace(self_recurrence_steps=3).recurrences(i) for i in range(10)] == [2, 2, 2] + [0] * 7
     assert not any(o.replace(self_recurrence=0).recurrences(i) for i in range(10))
@@ -642,14 +646,14 @@ def test_same_seed_same_result_and_seed_matters(corridor_sampler):
     {"guidance_length": 0.3}, {"max_step_m": 0.01}, {"max_step_rad": 0.05}, {"guidance_pivot": "wrist"},
     {"apply_at": "xt"}, {"step_schedule": "beta"}, {"guidance_iterations": 1}, {"guided_steps": 5},
     {"branch_per_step": True}, {"max_step_rad_end": 0.02}, {"unguided_final_steps": 2},
-    {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 2},
+    {"self_recurrence": 1}, {"self_recurrence": 1, "self_recurrence_steps": 6},  # the first 4 of 10 are unguided
     {"self_recurrence": 1, "self_recurrence_noise": "predicted"},
     {"evaluator_guidance": 1.0}, {"evaluator_guidance_after_fit": 1.0}, {"start_noise_choices": 4},
     {"start_noise_choices": 4, "start_noise_steps": 3},
     {"start_noise_inference_steps": 3}, {"start_noise_inference_steps": 5},
     {"start_noise_pool": "candidate"}, {"start_noise_evaluator": 1.0},  # each against the default (shared, 0.05)
     {"guidance_iterations": 5, "iterations_until_feasible": True},  # against 5 iterations (the UR5's: 2)
-    {"unguided_first_steps": 3},
+    {"unguided_first_fraction": 0.0},  # against the default 0.4
 ])
 def test_every_option_changes_the_result(corridor_sampler, change):
     cloud = box_cloud((0.59, 0.0, 0.25))
@@ -766,9 +770,10 @@ def test_cloud_fit_options(corridor_sampler):
 
 
 # The UR5's guidance while denoising before the twenty-fifth session (5 iterations per step, the dual
-# update). The tests of the steps after the fit below were built on the candidates it leaves; the
-# lighter default leaves these requests' candidates feasible or in reach before those steps.
-EARLIER_DENOISING = {"guidance_iterations": 5, "eta_lambda": 300.0}
+# update, every step guided as before the twenty-eighth). The tests of the steps after the fit below
+# were built on the candidates it leaves; the lighter default leaves these requests' candidates
+# feasible or in reach before those steps.
+EARLIER_DENOISING = {"guidance_iterations": 5, "eta_lambda": 300.0, "unguided_first_fraction": 0.0}
 
 
 def test_guidance_after_the_fit_moves_guided_grasps_only(corridor_sampler):

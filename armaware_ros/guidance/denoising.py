@@ -18,8 +18,8 @@ space; then one of two steps (options.guidance_space):
   such steps per denoising step, g re-evaluated (and lambda_c updated) after each.
 
 With gradient_at = "xt" the gradient is taken at x_t instead; `guided_steps` limits
-guidance to the first steps, `unguided_first_steps` and `unguided_final_steps` leave the first and
-the last ones to the model.
+guidance to the first steps, `unguided_first_fraction` and `unguided_final_steps` leave the first
+and the last ones to the model.
 """
 
 from __future__ import annotations

@@ -155,10 +155,10 @@ def _warn_if_no_step_is_guided(opts: SamplerOptions) -> None:
     unguided final step with ddim_steps 1) is guided only after the fit, if at all."""
     if not guidance_enabled(opts) or any(opts.guides_step(i) for i in range(opts.num_inference_steps)):
         return
-    key = (opts.num_inference_steps, opts.guided_steps, opts.unguided_first_steps, opts.unguided_final_steps)
+    key = (opts.num_inference_steps, opts.guided_steps, opts.unguided_first_steps(), opts.unguided_final_steps)
     if key not in _warned_unguided:
         _warned_unguided.add(key)
-        log.warning("guided sampling with num_inference_steps=%d, guided_steps=%s, unguided_first_steps=%d, "
+        log.warning("guided sampling with num_inference_steps=%d, guided_steps=%s, %d unguided first steps and "
                     "unguided_final_steps=%d "
                     "guides none of its denoising steps (only the %d guidance steps after the fit remain)",
                     *key, opts.guidance_after_fit)

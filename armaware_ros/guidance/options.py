@@ -11,6 +11,7 @@ raise ValueError naming the key.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +46,7 @@ class SamplerOptions:
     guidance_pivot: str = "object"
     guided_steps: int | None = None
     unguided_final_steps: int = 0
-    unguided_first_steps: int = 0
+    unguided_first_fraction: float = 0.0
     guidance_iterations: int = 5
     iterations_until_feasible: bool = False
     self_recurrence: int = 0
@@ -112,7 +113,7 @@ class SamplerOptions:
         need(self.guidance_pivot in GUIDANCE_PIVOT, "guidance_pivot", f"must be one of {GUIDANCE_PIVOT}")
         need(self.guided_steps is None or self.guided_steps >= 0, "guided_steps", "must be >= 0 or null")
         need(self.unguided_final_steps >= 0, "unguided_final_steps", "must be >= 0")
-        need(self.unguided_first_steps >= 0, "unguided_first_steps", "must be >= 0")
+        need(0.0 <= self.unguided_first_fraction < 1.0, "unguided_first_fraction", "must lie in [0, 1)")
         need(self.guidance_iterations >= 1, "guidance_iterations", "must be >= 1")
         need(self.self_recurrence >= 0, "self_recurrence", "must be >= 0")
         need(self.self_recurrence_steps is None or self.self_recurrence_steps >= 0, "self_recurrence_steps",
@@ -179,10 +180,16 @@ class SamplerOptions:
 
     def guides_step(self, step: int) -> bool:
         """Whether denoising step `step` (0 = the first of num_inference_steps) is guided:
-        after the first unguided_first_steps, within the first guided_steps and before the last
+        after the first unguided_first_steps(), within the first guided_steps and before the last
         unguided_final_steps."""
-        return (step >= self.unguided_first_steps and (self.guided_steps is None or step < self.guided_steps)
+        return (step >= self.unguided_first_steps() and (self.guided_steps is None or step < self.guided_steps)
                 and step < self.num_inference_steps - self.unguided_final_steps)
+
+    def unguided_first_steps(self) -> int:
+        """How many of the first denoising steps are left unguided: unguided_first_fraction of
+        num_inference_steps, rounded down (10 steps at 0.4: 4; the fast mode's 5: 2), so that a
+        shorter schedule keeps guided steps at the same noise levels."""
+        return math.floor(self.unguided_first_fraction * self.num_inference_steps + 1e-9)
 
     def recurrences(self, step: int) -> int:
         """How many times guided denoising step `step` is taken again from a re-noised result
