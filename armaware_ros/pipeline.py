@@ -140,13 +140,14 @@ class GraspPipeline:
                  lambda_s: float = -1.0, guidance_iterations: int = -1, guidance_after_fit: int = -1,
                  reach_steps_after_fit: int = -1, start_noise_choices: int = -1,
                  start_noise_pool: str = "", start_noise_evaluator: float = -1.0,
+                 unguided_first_fraction: float = -1.0, iterations_until_feasible: bool | None = None,
                  compile_constraints: bool | None = None,
                  fit_to_cloud: bool | None = None, fit_keeps_feasibility: bool | None = None,
                  collision_check: str = "meshes") -> RankedGrasps:
         """Ranked grasps for one request. lambda_c, lambda_s, guidance_after_fit, reach_steps_after_fit < 0
-        and guidance_iterations, start_noise_choices < 1, start_noise_evaluator < 0, an empty
-        start_noise_pool (and compile_constraints, fit_to_cloud, fit_keeps_feasibility None) keep the
-        sampler options' values. collision_check: "meshes" or
+        and guidance_iterations, start_noise_choices < 1, start_noise_evaluator, unguided_first_fraction < 0,
+        an empty start_noise_pool (and iterations_until_feasible, compile_constraints, fit_to_cloud,
+        fit_keeps_feasibility None) keep the sampler options' values. collision_check: "meshes" or
         "spheres", the scene verdict of feasibility (module docstring)."""
         if collision_check not in COLLISION_CHECKS:
             raise ValueError(f"collision_check must be one of {COLLISION_CHECKS}, got '{collision_check}'")
@@ -169,6 +170,10 @@ class GraspPipeline:
             overrides["start_noise_pool"] = str(start_noise_pool)
         if start_noise_evaluator >= 0:
             overrides["start_noise_evaluator"] = float(start_noise_evaluator)
+        if unguided_first_fraction >= 0:  # SamplerOptions rejects one of 1 or more, naming it
+            overrides["unguided_first_fraction"] = float(unguided_first_fraction)
+        if iterations_until_feasible is not None:
+            overrides["iterations_until_feasible"] = bool(iterations_until_feasible)
         if compile_constraints is not None:
             overrides["compile_constraints"] = bool(compile_constraints)
         if fit_to_cloud is not None:

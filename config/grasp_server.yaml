@@ -24,6 +24,9 @@ grasp_server:
     start_noise_choices: -1      # < 1: from the sampler config (8); start noises each guided candidate chooses from
     start_noise_pool: ""         # empty: from the sampler config (shared); shared | candidate
     start_noise_evaluator: -1.0  # < 0: from the sampler config (0.05); the evaluator's weight in the choice's score
+    unguided_first_fraction: -1.0  # < 0: from the sampler config (0.4: 4 of 10 steps, 2 of 5); 0: every step guided
+    iterations_until_feasible: -1  # -1: from the sampler config (UR5 0, Panda 1); 1: a candidate found feasible takes
+                                   #   no further guidance iteration of that denoising step
     compile_constraints: false   # true: torch.compile the constraint evaluation (2-3x faster at 40 candidates;
                                  #   the warm-up compiles it, 1-3 min here, a new num_candidates recompiles once)
     fit_to_cloud: true           # fit each grasp to the cloud before it is judged (armaware_ros.model.cloud_fit)

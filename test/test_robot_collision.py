@@ -132,13 +132,19 @@ def test_no_feasible_grasp_has_the_robot_in_the_scene_or_in_itself(corridor_pipe
             assert f"{result.num_colliding_total} reached with the robot in the scene" in result.infeasibility_summary()
 
 
-def test_the_start_noise_choice_is_set_per_request(corridor_pipeline):
+def test_the_start_noise_choice_and_the_guided_steps_are_set_per_request(corridor_pipeline):
     request = GraspRequest(points_base=box_cloud((0.6, 0.0, 0.26)), num_grasps=40, num_candidates=40, seed=2)
     default = corridor_pipeline.generate(request).wrist_poses
-    for change in ({"start_noise_pool": "candidate"}, {"start_noise_evaluator": 0.0}):
+    kept = {"start_noise_evaluator": -1.0, "unguided_first_fraction": -1.0, "iterations_until_feasible": None}
+    np.testing.assert_array_equal(corridor_pipeline.generate(request, **kept).wrist_poses, default)
+    # each against the UR5's defaults (shared, 0.05, 0.4, off)
+    for change in ({"start_noise_pool": "candidate"}, {"start_noise_evaluator": 0.0}, {"unguided_first_fraction": 0.0},
+                   {"iterations_until_feasible": True}):
         assert not np.array_equal(corridor_pipeline.generate(request, **change).wrist_poses, default), change
     with pytest.raises(ValueError, match="start_noise_pool"):
         corridor_pipeline.generate(request, start_noise_pool="global")
+    with pytest.raises(ValueError, match="unguided_first_fraction"):
+        corridor_pipeline.generate(request, unguided_first_fraction=1.0)
 
 
 def test_meshes_accept_grasps_the_spheres_over_cover(corridor_pipeline):

@@ -87,6 +87,11 @@ PARAMETERS = {
                                    "candidate (each keeps the best of its own); empty: sampler.yaml's")),
     "start_noise_evaluator": (-1.0, _float("weight of the grasp evaluator's -log P(success) in the start noise "
                                            "choice's score; < 0: sampler.yaml's, 0: g alone", -1.0, 100.0)),
+    "unguided_first_fraction": (-1.0, _float("share of the first denoising steps left unguided (rounded down); "
+                                             "< 0: sampler.yaml's, 0: every step guided", -1.0, 0.99)),
+    "iterations_until_feasible": (-1, _int("1: a candidate found feasible takes no further guidance iteration of a "
+                                           "denoising step, 0: every iteration for every candidate; "
+                                           "-1: sampler.yaml's for the arm", -1, 1)),
     "compile_constraints": (False, _flag("torch.compile the constraint evaluation: 2-3x faster for tens of "
                                          "candidates; compiled during the warm-up (minutes)")),
     "fit_to_cloud": (True, _flag("fit each grasp to the cloud (back off until clear, close the fingers to first "
@@ -166,6 +171,9 @@ class GraspServer(Node):
                 "start_noise_choices": int(self._p("start_noise_choices")),
                 "start_noise_pool": str(self._p("start_noise_pool")),
                 "start_noise_evaluator": float(self._p("start_noise_evaluator")),
+                "unguided_first_fraction": float(self._p("unguided_first_fraction")),
+                "iterations_until_feasible": None if self._p("iterations_until_feasible") < 0
+                else bool(self._p("iterations_until_feasible")),
                 "compile_constraints": bool(self._p("compile_constraints")),
                 "fit_to_cloud": bool(self._p("fit_to_cloud")),
                 "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),
