@@ -5,7 +5,7 @@
 #   meshes the dataset never used). PHASE: baselines (RS on all objects, PD and PSR on the first
 #   80: they do not depend on the guidance options), guided (the guided variants, added to the
 #   same per-object files), fit_rule (guided and RS with fit_keeps_feasibility, added to the main
-#   tables' per-object files), after_fit (guided with guidance_after_fit 0 / 5 (the default) / 10 / 20, the same way),
+#   tables' per-object files), after_fit (guided with guidance_after_fit 0 / 5 / 10 / 20 (the default), the same way),
 #   sweeps, throughput (run it alone: it times), or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
 #   WORKERS (env): processes per benchmark (default 2).
 set -euo pipefail
@@ -45,8 +45,9 @@ fi
 if [[ "$PHASE" == after_fit || "$PHASE" == all ]]; then
   # Guidance after the cloud fit for the candidates the fit left infeasible (sphere / IK verdict);
   # the row without it takes no reach steps either (the UR5's default since the twenty-second session).
+  # Both arms' default is 20 steps (since the twenty-fourth / twenty-seventh sessions): "guided" is that row.
   for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --no-plot \
-    --methods 'guided[guidance_after_fit=0,reach_steps_after_fit=0],rs,guided,guided[guidance_after_fit=10],guided[guidance_after_fit=20]' \
+    --methods 'guided[guidance_after_fit=0,reach_steps_after_fit=0],rs,guided[guidance_after_fit=5],guided[guidance_after_fit=10],guided' \
     --out "docs/results/bench_$1_$2_after_fit.json"; done
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
