@@ -13,8 +13,8 @@ import torch
 
 from armaware_ros.evaluation.synthetic_model import box_cloud, synthetic_grasp_model
 from armaware_ros.guidance import ArmAwareSampler, load_sampler_options
-from armaware_ros.guidance.arm_value import ArmConstraints, CostWeights
-from armaware_ros.guidance.denoising import iterations_rows, pose_guidance
+from armaware_ros.guidance.arm_value import PRUNE_MIN_POSES, ArmConstraints, CostWeights
+from armaware_ros.guidance.denoising import guidance_after_fit, iterations_rows, pose_guidance, splits_batch
 from armaware_ros.guidance.pose_gradient import (
     apply_twist,
     gradient_at_pivot,
@@ -710,14 +710,48 @@ def test_iterations_until_feasible_stop_each_candidate_at_its_first_feasible_pos
 def test_iterations_rows_keep_whole_batches_where_splitting_would_compile():
     active = torch.zeros(1000, dtype=torch.bool)
     active[:300] = True
-    assert torch.equal(iterations_rows(active, compiled=False), torch.arange(300))
-    assert torch.equal(iterations_rows(active, compiled=True), torch.arange(300))
-    active[255:] = False  # below PRUNE_MIN_POSES: the compiled evaluation would change graphs
-    assert iterations_rows(active, compiled=True) is None and iterations_rows(active, compiled=False).numel() == 255
+    assert torch.equal(iterations_rows(active, compiled=False, batch=1000), torch.arange(300))
+    assert torch.equal(iterations_rows(active, compiled=True, batch=1000), torch.arange(300))
+    active[255:] = False  # below PRUNE_MIN_POSES, in a request of more: split, compiled too
+    assert torch.equal(iterations_rows(active, compiled=True, batch=1000), torch.arange(255))
+    assert torch.equal(iterations_rows(active[:300], compiled=True, batch=1000), torch.arange(255))
+    service = torch.zeros(40, dtype=torch.bool)
+    service[:10] = True  # the service's tens of candidates: never split when compiled
+    assert iterations_rows(service, compiled=True, batch=40) is None
+    assert torch.equal(iterations_rows(service, compiled=False, batch=40), torch.arange(10))
     one = torch.zeros(40, dtype=torch.bool)
     one[7] = True  # a batch of one compiles the eager evaluation's helpers again
-    assert iterations_rows(one, compiled=False) is None
-    assert iterations_rows(torch.ones(40, dtype=torch.bool), compiled=False) is None  # nothing to drop
+    assert iterations_rows(one, compiled=False, batch=40) is None
+    assert iterations_rows(torch.ones(40, dtype=torch.bool), compiled=False, batch=40) is None  # nothing to drop
+    assert splits_batch(PRUNE_MIN_POSES, compiled=True) and not splits_batch(PRUNE_MIN_POSES - 1, compiled=True)
+    assert splits_batch(2, compiled=False)
+
+
+@pytest.mark.parametrize("candidates", [40, PRUNE_MIN_POSES + 44])
+def test_compiled_steps_after_the_fit_take_the_infeasible_rows_of_large_requests(corridor_sampler, candidates):
+    """With compile_constraints the steps after the fit evaluate only the candidates still infeasible
+    in a request of PRUNE_MIN_POSES or more, the whole batch in the service's tens; either way the
+    poses are those of the eager steps. The compiled evaluation is stood in for by the eager one: the
+    rows it is given are what this checks (the compiled path's parity is checked elsewhere)."""
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = corridor_sampler.options.replace(guidance_after_fit=6, reach_steps_after_fit=0)
+    v = torch.as_tensor(corridor_sampler.sample(cloud, num_candidates=candidates, seed=4, method="rs",
+                                                options={"fit_to_cloud": False}).pose_vectors).float()
+    eager = corridor_sampler.context(cloud, None, opts)
+    joints = eager.hand_joints(v)
+    infeasible = int((~eager.feasible(eager.evaluate(v, torch.full((candidates,), opts.lambda_c_init,
+                                                                  dtype=torch.float64), gradient=False))).sum())
+    assert 1 < infeasible < candidates
+    compiled = corridor_sampler.context(cloud, None, opts.replace(compile_constraints=True))
+    rows = []
+    compiled.evaluate = _counting(eager.evaluate, rows)
+    moved = guidance_after_fit(compiled, v, joints)
+    torch.testing.assert_close(moved, guidance_after_fit(eager, v, joints), rtol=0, atol=1e-6)
+    assert rows[0] == candidates
+    if candidates >= PRUNE_MIN_POSES:
+        assert rows[1] == infeasible and all(a >= b for a, b in zip(rows[:-1], rows[1:], strict=True))
+    else:
+        assert set(rows) == {candidates}
 
 
 def test_joint_proximity_options_change_the_result(corridor_sampler):

@@ -133,7 +133,7 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
             if not still.any():
                 break
             lam[rows] = torch.where(still, lam[rows] + o.eta_lambda * val.f_c, lam[rows])
-            keep = iterations_rows(still, compiled=o.compile_constraints)
+            keep = iterations_rows(still, compiled=o.compile_constraints, batch=v.shape[0])
             if keep is not None:
                 rows = keep if isinstance(rows, slice) else rows[keep]
                 still, val = still[keep], rows_of(val, keep)
@@ -144,14 +144,25 @@ def pose_guidance(ctx: SamplingContext, v: torch.Tensor, value, lam: torch.Tenso
     return moved - v, lam
 
 
-def iterations_rows(active: torch.Tensor, compiled: bool) -> torch.Tensor | None:
+def splits_batch(batch: int, compiled: bool) -> bool:
+    """Whether the evaluations of a request of `batch` candidates may take a subset of its rows.
+    Eager, always. With compile_constraints only from PRUNE_MIN_POSES candidates on: a subset is a
+    new batch size, which the compiled evaluation compiles once per process for any size (a graph
+    with a symbolic size, the pruned one from PRUNE_MIN_POSES rows and the other below), so the
+    1000-candidate requests that the whole batch would cost 20-25 % of their throughput pay it in
+    their warm-up. The service's tens of candidates are never split: compiling the symbolic-size
+    graphs from an empty cache kept a fast-mode server from being ready within 900 s (docs/results.md,
+    "Twenty-sixth session")."""
+    return not compiled or batch >= PRUNE_MIN_POSES
+
+
+def iterations_rows(active: torch.Tensor, compiled: bool, batch: int) -> torch.Tensor | None:
     """Which of the evaluated candidates the next iteration evaluates (None: all of them, the inactive
     ones unmoved): the active ones, unless fewer than two (an evaluation of one row compiles the eager
-    evaluation's compiled helpers again: dynamo specializes size one) or, with compile_constraints,
-    fewer than PRUNE_MIN_POSES, where the compiled evaluation changes graphs and a new one compiles in
-    the middle of a request (the service's tens of candidates are never split)."""
+    evaluation's compiled helpers again: dynamo specializes size one) or the request's `batch`
+    candidates are not split (splits_batch)."""
     count = int(active.sum())
-    if count < 2 or (compiled and count < PRUNE_MIN_POSES) or count == active.shape[0]:
+    if count < 2 or not splits_batch(batch, compiled) or count == active.shape[0]:
         return None
     return active.nonzero().squeeze(-1)
 
@@ -165,10 +176,11 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
 
     A candidate found feasible is not moved again, so each step evaluates only the candidates
     still infeasible at the previous one (the evaluation is per candidate; a feasible one
-    evaluated again stays where it is). Not down to a single candidate, and not at all with
-    compile_constraints: a new batch size can cost a compilation there, and a batch of one
-    always does for the compiled helpers of the eager evaluation too (dynamo specializes size
-    one), seconds in the middle of a request.
+    evaluated again stays where it is). Not down to a single candidate (a batch of one compiles
+    the eager evaluation's compiled helpers again: dynamo specializes size one), and with
+    compile_constraints only in requests of PRUNE_MIN_POSES candidates or more (splits_batch):
+    in a 1000-candidate UR5 request 213 candidates are infeasible after the fit and 25 after 10
+    steps, and the whole batch at every step cost 20-25 % of the compiled throughput.
 
     Then up to `reach_steps_after_fit` more steps (the UR5's default: 30; none without the reach
     term) for the candidates the IK still does not reach: a reach repair turns the hand round the
@@ -213,6 +225,6 @@ def guidance_after_fit(ctx: SamplingContext, v: torch.Tensor, hand_joints: torch
         lam[rows] = lam_rows
         v[rows] = v[rows] + torch.where(active[:, None], step, torch.zeros_like(step))
         reaching_next = k + 1 >= o.guidance_after_fit
-        if int(active.sum()) > 1 and (reaching_next or not o.compile_constraints):
+        if int(active.sum()) > 1 and (reaching_next or splits_batch(v.shape[0], o.compile_constraints)):
             rows = rows[active]
     return v
