@@ -34,11 +34,13 @@ def main() -> None:
 
     import torch
 
+    from armaware_ros.allocator import keep_freed_memory
     from armaware_ros.evaluation.benchmark import parse_method_spec, split_methods
     from armaware_ros.evaluation.throughput import request
     from armaware_ros.model.weights import default_weights_path, load_grasp_model
 
     torch.set_num_threads(args.threads)
+    keep_freed_memory()
     variants = {}
     for spec in split_methods(args.variants):
         label, method, options = parse_method_spec(spec)

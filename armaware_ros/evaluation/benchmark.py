@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armaware_ros.allocator import keep_freed_memory
 from armaware_ros.evaluation.machine import machine_tag, machines_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -158,6 +159,7 @@ def bench_cell(arm: str, scene: str, model: str, threads: int = 1) -> BenchCell:
         from armaware_ros.kinematics.arm import load_arm
 
         torch.set_num_threads(int(threads))
+        keep_freed_memory()
         if model == "synthetic":
             from armaware_ros.evaluation.synthetic_model import synthetic_grasp_model
 

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from armaware_ros.allocator import keep_freed_memory
 from armaware_ros.evaluation.bench_scene import load_bench_scene
 from armaware_ros.evaluation.machine import machine_description
 
@@ -125,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     if guided_method != "guided":
         p.error(f"--guided must name the guided method, got '{args.guided}'")
     torch.set_num_threads(args.threads)
+    keep_freed_memory()
     argv_list = sys.argv[1:] if argv is None else argv
     model, model_name = _model(args.weights, args.synthetic_model)
     report = {"command": "python -m armaware_ros.evaluation.throughput " + " ".join(map(shlex.quote, argv_list)),

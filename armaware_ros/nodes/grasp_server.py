@@ -26,6 +26,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Empty, String
 from visualization_msgs.msg import MarkerArray
 
+from armaware_ros.allocator import keep_freed_memory
 from armaware_ros.cloud_checks import CloudError, check_object_cloud
 from armaware_ros.grasp_request import COLLISION_CHECKS, METHODS, GraspRequest
 from armaware_ros.guidance.options import START_NOISE_POOL
@@ -348,6 +349,7 @@ def main(args=None) -> int:
     if "--params-file" not in argv:
         # The package's parameter file first, so that the caller's own -p overrides win.
         argv = argv[:1] + ["--ros-args", "--params-file", str(default_params_file()), "--"] + argv[1:]
+    keep_freed_memory()
     return spin_node(GraspServer, "grasp_server", argv, num_threads=4)
 
 
