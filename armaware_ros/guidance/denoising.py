@@ -148,9 +148,10 @@ def splits_batch(batch: int, compiled: bool) -> bool:
     """Whether the evaluations of a request of `batch` candidates may take a subset of its rows.
     Eager, always. With compile_constraints only from PRUNE_MIN_POSES candidates on: a subset is a
     new batch size, which the compiled evaluation compiles once per process for any size (a graph
-    with a symbolic size, the pruned one from PRUNE_MIN_POSES rows and the other below), so the
-    1000-candidate requests that the whole batch would cost 20-25 % of their throughput pay it in
-    their warm-up. The service's tens of candidates are never split: compiling the symbolic-size
+    with a symbolic size, the pruned one from PRUNE_MIN_POSES rows and the other below), so a
+    1000-candidate request, where the whole batch at every evaluation cost 20-25 % of the
+    throughput, pays that compilation once, in the first requests of a process (up to two minutes
+    from an empty cache). The service's tens of candidates are never split: compiling the symbolic-size
     graphs from an empty cache kept a fast-mode server from being ready within 900 s (docs/results.md,
     "Twenty-sixth session")."""
     return not compiled or batch >= PRUNE_MIN_POSES
