@@ -27,6 +27,7 @@ from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
 from armaware_ros.kinematics.arm import ArmModel, load_arm
 from armaware_ros.live_scene import LiveScene
 from armaware_ros.model.weights import load_grasp_model
+from armaware_ros.sampling_settings import sampler_overrides
 from armaware_ros.scene.scene import Scene
 from armaware_ros.scene.scene_file import load_scene
 from armaware_ros.sim.robot_collision import RobotCollisionCheck
@@ -136,50 +137,15 @@ class GraspPipeline:
             res.reach_error_rad[i] = float(rotation_log(x[k, :3, :3] @ wrist[:3, :3].T).norm())
         return idx[found]
 
-    def generate(self, request: GraspRequest, steps: int | None = None, lambda_c: float = -1.0,
-                 lambda_s: float = -1.0, guidance_iterations: int = -1, guidance_after_fit: int = -1,
-                 reach_steps_after_fit: int = -1, start_noise_choices: int = -1,
-                 start_noise_pool: str = "", start_noise_evaluator: float = -1.0,
-                 unguided_first_fraction: float = -1.0, iterations_until_feasible: bool | None = None,
-                 compile_constraints: bool | None = None,
-                 fit_to_cloud: bool | None = None, fit_keeps_feasibility: bool | None = None,
-                 collision_check: str = "meshes") -> RankedGrasps:
-        """Ranked grasps for one request. lambda_c, lambda_s, guidance_after_fit, reach_steps_after_fit < 0
-        and guidance_iterations, start_noise_choices < 1, start_noise_evaluator, unguided_first_fraction < 0,
-        an empty start_noise_pool (and iterations_until_feasible, compile_constraints, fit_to_cloud,
-        fit_keeps_feasibility None) keep the sampler options' values. collision_check: "meshes" or
+    def generate(self, request: GraspRequest, collision_check: str = "meshes", **settings) -> RankedGrasps:
+        """Ranked grasps for one request. settings: the per-request sampling settings of
+        armaware_ros.sampling_settings (steps, lambda_c, guidance_after_fit, start_noise_choices,
+        compile_constraints, ...); a value that keeps sampler.yaml's (its table: < 0, < 1, empty, None)
+        and a setting left out keep the sampler options' values. collision_check: "meshes" or
         "spheres", the scene verdict of feasibility (module docstring)."""
         if collision_check not in COLLISION_CHECKS:
             raise ValueError(f"collision_check must be one of {COLLISION_CHECKS}, got '{collision_check}'")
-        overrides: dict = {"use_joint": bool(request.use_joint_proximity)}
-        if steps:
-            overrides["num_inference_steps"] = int(steps)
-        if lambda_c >= 0:
-            overrides["lambda_c_init"] = float(lambda_c)
-        if lambda_s >= 0:
-            overrides["lambda_s"] = float(lambda_s)
-        if guidance_iterations >= 1:
-            overrides["guidance_iterations"] = int(guidance_iterations)
-        if guidance_after_fit >= 0:
-            overrides["guidance_after_fit"] = int(guidance_after_fit)
-        if reach_steps_after_fit >= 0:
-            overrides["reach_steps_after_fit"] = int(reach_steps_after_fit)
-        if start_noise_choices >= 1:
-            overrides["start_noise_choices"] = int(start_noise_choices)
-        if start_noise_pool:  # SamplerOptions rejects an unknown one, naming it
-            overrides["start_noise_pool"] = str(start_noise_pool)
-        if start_noise_evaluator >= 0:
-            overrides["start_noise_evaluator"] = float(start_noise_evaluator)
-        if unguided_first_fraction >= 0:  # SamplerOptions rejects one of 1 or more, naming it
-            overrides["unguided_first_fraction"] = float(unguided_first_fraction)
-        if iterations_until_feasible is not None:
-            overrides["iterations_until_feasible"] = bool(iterations_until_feasible)
-        if compile_constraints is not None:
-            overrides["compile_constraints"] = bool(compile_constraints)
-        if fit_to_cloud is not None:
-            overrides["fit_to_cloud"] = bool(fit_to_cloud)
-        if fit_keeps_feasibility is not None:
-            overrides["fit_keeps_feasibility"] = bool(fit_keeps_feasibility)
+        overrides = {"use_joint": bool(request.use_joint_proximity), **sampler_overrides(settings)}
         q_ref = request.q_reference if request.q_reference is not None else self.arm.home.numpy()
         scene = self.scene.compose(request.extra_obstacles)
         sampler = self._sampler_for(scene)

@@ -37,6 +37,7 @@ from armaware_ros.ros.node_runner import spin_node
 from armaware_ros.ros.obstacle_msgs import obstacle_from_msg
 from armaware_ros.ros.pointcloud2 import PointCloudError, read_xyz
 from armaware_ros.ros.server_params import default_params_file
+from armaware_ros.sampling_settings import SAMPLING_SETTINGS
 
 REQUEST_ERRORS = (CloudError, PointCloudError, MessageValueError, ValueError)
 
@@ -164,21 +165,10 @@ class GraspServer(Node):
         return self.get_parameter(name).value
 
     def _generate_options(self) -> dict:
-        """The sampling settings of this node's parameters, for GraspPipeline.generate."""
-        return {"steps": int(self._p("ddim_steps")), "lambda_c": self._p("lambda_c"), "lambda_s": self._p("lambda_s"),
-                "guidance_iterations": int(self._p("guidance_iterations")),
-                "guidance_after_fit": int(self._p("guidance_after_fit")),
-                "reach_steps_after_fit": int(self._p("reach_steps_after_fit")),
-                "start_noise_choices": int(self._p("start_noise_choices")),
-                "start_noise_pool": str(self._p("start_noise_pool")),
-                "start_noise_evaluator": float(self._p("start_noise_evaluator")),
-                "unguided_first_fraction": float(self._p("unguided_first_fraction")),
-                "iterations_until_feasible": None if self._p("iterations_until_feasible") < 0
-                else bool(self._p("iterations_until_feasible")),
-                "compile_constraints": bool(self._p("compile_constraints")),
-                "fit_to_cloud": bool(self._p("fit_to_cloud")),
-                "fit_keeps_feasibility": bool(self._p("fit_keeps_feasibility")),
-                "collision_check": str(self._p("collision_check"))}
+        """The sampling settings of this node's parameters (armaware_ros.sampling_settings, each under
+        its own name but `steps`, the parameter `ddim_steps`), for GraspPipeline.generate."""
+        settings = {name: self._p("ddim_steps" if name == "steps" else name) for name in SAMPLING_SETTINGS}
+        return {**settings, "collision_check": str(self._p("collision_check"))}
 
     def _validate_parameters(self, params) -> SetParametersResult:
         for p in params:
