@@ -58,6 +58,7 @@ for line in sys.stdin:
                       "faults": resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults}), flush=True)
 """
 
+
 def pair(arm: str, spec: str, rounds: int, threads: int, sides: dict[str, tuple[str, str]]) -> dict:
     """sides: label -> (tree, worker mode), two of them; the second's speed-up over the first."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
