@@ -3,8 +3,8 @@
 A 1000-candidate request allocates and frees tensors of megabytes at every operation (the start
 noise choice's 8000 x 256 activations are 8 MB each). By default glibc serves a block that large
 from a fresh mmap and unmaps it on free, or trims the top of the heap, so every new tensor touches
-its pages again as page faults: about 20,000 per network call of the choice, a third of its time on
-the target CPU (docs/results.md, "Thirtieth session"). With M_MMAP_THRESHOLD at glibc's maximum
+its pages again as page faults: about 20,000 per network call of the choice, over a third of its time
+on the target CPU (docs/results.md, "Thirtieth session"). With M_MMAP_THRESHOLD at glibc's maximum
 (32 MB) and M_TRIM_THRESHOLD at 256 MB the blocks stay on the heap and are reused. The cost is up
 to 256 MB of freed memory the process keeps mapped.
 
