@@ -120,7 +120,7 @@ def projected_denoise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, record
     lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
     for t in ctx.sampler.timesteps:
         with ctx.timer("network"):
-            out = ctx.sampler.denoise_step(ctx.cond, x, t)
+            out = ctx.denoise_step(x, t)
         x0_hat = out.pred_original_sample
         target = ctx.poses(x0_hat)
         hand = ctx.hand_joints(x0_hat).double() if ctx.constraints.use_hand_spheres else None

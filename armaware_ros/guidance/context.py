@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from armaware_ros.compiled import CompiledFunction
-from armaware_ros.guidance.arm_value import ArmConstraints, ArmValue, CostWeights
+from armaware_ros.guidance.arm_value import PRUNE_MIN_POSES, ArmConstraints, ArmValue, CostWeights
 from armaware_ros.guidance.grasp_quality import evaluator_twist_gradient
 from armaware_ros.guidance.options import SamplerOptions
 from armaware_ros.guidance.pose_gradient import (
@@ -30,6 +30,7 @@ from armaware_ros.guidance.pose_gradient import (
 )
 from armaware_ros.guidance.result import SampleResult
 from armaware_ros.model.sampler import CloudConditioning, GraspSampler
+from armaware_ros.model.scheduler import DDIMStepOutput
 from armaware_ros.sim.hand_model import load_hand_config
 
 # With compile_constraints the per-step work around the constraint evaluation is compiled
@@ -38,6 +39,25 @@ from armaware_ros.sim.hand_model import load_hand_config
 # requests each: 121.6 -> 108.5 ms per request; the same samples to the bit).
 _compiled_pose_step = CompiledFunction(guidance_pose_step, "the guidance pose step", dynamic=None)
 _compiled_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_compiled_pose_mlps: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def compiles_network(options: SamplerOptions, num_candidates: int) -> bool:
+    """Whether a request's noise predictions run through torch.compile: with compile_constraints, in
+    requests of PRUNE_MIN_POSES candidates or more. In a 1000-candidate UR5 request the network is
+    about 0.5 of 1.1 s, nearly all of it the start noise choice's 8000-row calls, and between its
+    GEMMs (at this CPU's peak already) the layer norms, FiLM and SiLU make five passes over 8 MB
+    activations, which inductor fuses: about 12 % faster per call, the same predictions to float
+    rounding (1e-6). Smaller requests keep the eager network, so the service's warm-up compiles
+    nothing more and its samples, like the benchmark's, stay as they were."""
+    return options.compile_constraints and num_candidates >= PRUNE_MIN_POSES
+
+
+def _compiled_pose_mlp(denoiser) -> CompiledFunction:
+    """The noise predictor's per-candidate part through torch.compile, one per module."""
+    if denoiser not in _compiled_pose_mlps:
+        _compiled_pose_mlps[denoiser] = CompiledFunction(denoiser.pose_mlp, "the noise predictor", dynamic=None)
+    return _compiled_pose_mlps[denoiser]
 
 
 def _compiled_joint_prediction(regressor) -> CompiledFunction:
@@ -101,7 +121,9 @@ class SamplingContext:
         options: SamplerOptions,
         q_cur: torch.Tensor | None,
         palm_point: torch.Tensor,
+        num_candidates: int | None = None,
     ):
+        """num_candidates: the request's, for compiles_network (None: the eager network)."""
         self.sampler = sampler
         self.model = sampler.model
         self.constraints = constraints
@@ -111,6 +133,7 @@ class SamplingContext:
         self.palm_point = palm_point
         self.timer = Timer()
         self.constraint_laps = self.timer.laps("constraints")
+        self.network_compiled = num_candidates is not None and compiles_network(options, num_candidates)
 
     # ---- weights ------------------------------------------------------------------------
     def weights(self, lambda_c: torch.Tensor, all_on: bool = False) -> CostWeights:
@@ -131,6 +154,18 @@ class SamplingContext:
         return self.options.lambda_c_init if self.options.lambda_c_init > 0 else 1.0
 
     # ---- per-step pieces ----------------------------------------------------------------
+    @torch.no_grad()
+    def predict_noise(self, x: torch.Tensor, t: int) -> torch.Tensor:
+        """The model's noise prediction at x (B, 9) and timestep t (compiled where network_compiled)."""
+        if not self.network_compiled:
+            return self.sampler.predict_noise(self.cond, x, t)
+        denoiser = self.model.denoiser
+        return _compiled_pose_mlp(denoiser)(x, denoiser.conditioning(self.cond.feature, torch.as_tensor(t)))
+
+    def denoise_step(self, x: torch.Tensor, t: int) -> DDIMStepOutput:
+        """One DDIM step of the sampler's own schedule from x at timestep t."""
+        return self.sampler.scheduler.step(self.predict_noise(x, t), t, x)
+
     def poses(self, v: torch.Tensor) -> torch.Tensor:
         """Base-frame poses of normalized vectors. A 6-D part whose two vectors are (nearly)
         parallel or zero has no Gram-Schmidt rotation; such rows (rare, from the noisy x0_hat

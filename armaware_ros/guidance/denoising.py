@@ -66,7 +66,7 @@ def guided_step(ctx: SamplingContext, x: torch.Tensor, t: int, i: int, lam: torc
     recorded descent direction and the scheduler's step output."""
     o = ctx.options
     with ctx.timer("network"):
-        out = ctx.sampler.denoise_step(ctx.cond, x, t)
+        out = ctx.denoise_step(x, t)
     x_prev = out.prev_sample.clone()
     value = grad = None
     if guide or record:

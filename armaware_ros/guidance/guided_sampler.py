@@ -95,7 +95,8 @@ class ArmAwareSampler:
             self._constraints[hand_spheres] = ArmConstraints(self.arm, self.scene, hand_spheres=hand_spheres)
         return self._constraints[hand_spheres]
 
-    def context(self, cloud_base, q_cur, options: SamplerOptions) -> SamplingContext:
+    def context(self, cloud_base, q_cur, options: SamplerOptions, num_candidates: int | None = None
+                ) -> SamplingContext:
         sampler = self.grasp_sampler(options.num_inference_steps)
         start = time.perf_counter()
         cond = sampler.prepare(cloud_base, None)
@@ -105,7 +106,8 @@ class ArmAwareSampler:
             if q.shape[0] != self.arm.dof or not torch.isfinite(q).all():
                 raise ValueError(f"q_cur must hold {self.arm.dof} finite joint values for arm '{self.arm.name}', "
                                  f"got shape {tuple(q.shape)}")
-        ctx = SamplingContext(sampler, self.constraints(options.hand_spheres), cond, options, q, self.palm_point)
+        ctx = SamplingContext(sampler, self.constraints(options.hand_spheres), cond, options, q, self.palm_point,
+                              num_candidates)
         ctx.timer.seconds["encode"] += time.perf_counter() - start
         return ctx
 
@@ -127,7 +129,7 @@ class ArmAwareSampler:
         if num_candidates < 1:
             raise ValueError(f"num_candidates must be positive, got {num_candidates}")
         opts = self.options if options is None else _options(options, self.options)
-        ctx = self.context(cloud_base, q_cur, opts)
+        ctx = self.context(cloud_base, q_cur, opts, num_candidates)
         x_T = choose_start_noise(ctx, ctx.sampler.initial_noise(num_candidates, seed), seed,
                                  opts.start_noise_choices_for(method))
         after_fit = None

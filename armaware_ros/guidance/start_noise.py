@@ -63,7 +63,7 @@ def choose_start_noise(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choic
     with ctx.timer("start_noise"):
         steps, scheduler = choice_schedule(ctx)
         for t in steps:
-            out = scheduler.step(ctx.sampler.predict_noise(ctx.cond, x, t), t, x)
+            out = scheduler.step(ctx.predict_noise(x, t), t, x)
             x = out.prev_sample
         x0 = out.pred_original_sample
         joints = ctx.hand_joints(x0) if o.start_noise_evaluator > 0 else None

@@ -61,7 +61,10 @@ class NoisePredictor(nn.Module):
         return self.cond(torch.cat([feature, temb], dim=-1))
 
     def forward(self, x_t: torch.Tensor, timesteps: torch.Tensor | int, feature: torch.Tensor) -> torch.Tensor:
-        film = self.conditioning(feature, torch.as_tensor(timesteps))
+        return self.pose_mlp(x_t, self.conditioning(feature, torch.as_tensor(timesteps)))
+
+    def pose_mlp(self, x_t: torch.Tensor, film: torch.Tensor) -> torch.Tensor:
+        """The per-candidate part: x_t (B, 9) and FiLM parameters (B or 1, ...) -> noise (B, 9)."""
         h = self.inp(x_t)
         chunks = film.chunk(2 * len(self.blocks), dim=-1)
         for i, block in enumerate(self.blocks):
