@@ -24,7 +24,7 @@ from armaware_ros.guidance.pose_gradient import (
     twist_step_to_vector,
     twist_to_vector_gradient,
 )
-from armaware_ros.guidance.start_noise import choice_schedule, choose_start_noise
+from armaware_ros.guidance.start_noise import choice_schedule, choose_start, choose_start_noise, reused_steps
 from armaware_ros.kinematics.arm import load_arm
 from armaware_ros.model.normalization import PoseNormalizer
 from armaware_ros.scene.scene_file import load_scene
@@ -472,6 +472,30 @@ def test_the_start_noise_is_the_best_of_its_choices_by_g(corridor_sampler):
     for key in ("start_noise_choices", "baseline_start_noise_choices"):
         with pytest.raises(ValueError, match=key):
             opts.replace(**{key: 0})
+
+
+def test_a_large_request_starts_from_the_kept_draws_after_their_unguided_steps(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    opts = corridor_sampler.options.replace(start_noise_choices=2, start_noise_evaluator=0.0)
+    B = PRUNE_MIN_POSES
+    ctx = corridor_sampler.context(cloud, None, opts, B)
+    first = opts.unguided_first_steps()
+    assert first >= 2 and not opts.guides_step(first - 1) and opts.guides_step(first)
+    assert reused_steps(ctx, B, guided=True, record=False) == first
+    assert reused_steps(ctx, B, guided=False, record=False) == len(ctx.sampler.timesteps)  # RS: every step
+    assert reused_steps(ctx, B - 1, guided=True, record=False) == 0  # small requests take them again
+    assert reused_steps(ctx, B, guided=True, record=True) == 0  # the history evaluates every step
+    coarse = corridor_sampler.context(cloud, None, opts.replace(start_noise_inference_steps=3), B)
+    assert reused_steps(coarse, B, guided=True, record=False) == 0  # not the method's schedule
+    x_T = ctx.sampler.initial_noise(B, 5)
+    start = choose_start(ctx, x_T, 5, 2, first)
+    assert start.steps == first
+    x = choose_start_noise(ctx, x_T, 5, 2)
+    assert not torch.equal(x, x_T)
+    for t in ctx.sampler.timesteps[:first]:  # the method's own unguided steps from the kept noise
+        x = ctx.sampler.denoise_step(ctx.cond, x, t).prev_sample
+    torch.testing.assert_close(start.x, x, rtol=0, atol=1e-6)
+    assert choose_start(ctx, x_T, 5, 1, first).steps == 0  # no choice: nothing was denoised
 
 
 def test_large_compiled_requests_predict_noise_through_the_compiled_network(corridor_sampler):

@@ -38,15 +38,18 @@ def guidance_enabled(options: SamplerOptions) -> bool:
 
 
 def denoise(ctx: SamplingContext, x: torch.Tensor, guided: bool, record: bool,
-            noise: torch.Generator | None = None) -> tuple[torch.Tensor, dict]:
-    """The DDIM loop from x_T; with `guided`, Algorithm 1. Returns x_0 and the history arrays.
-    `noise` draws the fresh noise of the self-recurrence rounds (SamplerOptions.self_recurrence,
-    self_recurrence_noise fresh)."""
+            noise: torch.Generator | None = None, first_step: int = 0) -> tuple[torch.Tensor, dict]:
+    """The DDIM loop from x_T, or from x after its first `first_step` steps, unguided ones (the start
+    noise choice's, start_noise.reused_steps); with `guided`, Algorithm 1. Returns x_0 and the
+    history arrays. `noise` draws the fresh noise of the self-recurrence rounds
+    (SamplerOptions.self_recurrence, self_recurrence_noise fresh)."""
     o = ctx.options
     B = x.shape[0]
     lam = torch.full((B,), o.lambda_c_init, dtype=torch.float64)
     history = History()
     for i, t in enumerate(ctx.sampler.timesteps):
+        if i < first_step:
+            continue
         guide = guided and o.guides_step(i)
         x_prev, value, lam, grad, out = guided_step(ctx, x, t, i, lam, guide, record)
         for _ in range(o.recurrences(i) if guide else 0):

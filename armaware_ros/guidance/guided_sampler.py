@@ -46,7 +46,7 @@ from armaware_ros.guidance.context import SamplingContext, palm_point_of
 from armaware_ros.guidance.denoising import denoise, guidance_after_fit, guidance_enabled
 from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
 from armaware_ros.guidance.result import SampleResult
-from armaware_ros.guidance.start_noise import choose_start_noise
+from armaware_ros.guidance.start_noise import choose_start, reused_steps
 from armaware_ros.kinematics.arm import ArmModel, load_arm
 from armaware_ros.model.grasp_model import GraspModel
 from armaware_ros.model.sampler import GraspSampler
@@ -130,22 +130,25 @@ class ArmAwareSampler:
             raise ValueError(f"num_candidates must be positive, got {num_candidates}")
         opts = self.options if options is None else _options(options, self.options)
         ctx = self.context(cloud_base, q_cur, opts, num_candidates)
-        x_T = choose_start_noise(ctx, ctx.sampler.initial_noise(num_candidates, seed), seed,
-                                 opts.start_noise_choices_for(method))
+        guided = method == "guided" and guidance_enabled(opts)
+        reused = reused_steps(ctx, num_candidates, guided, record_history) if method in ("guided", "rs") else 0
+        start = choose_start(ctx, ctx.sampler.initial_noise(num_candidates, seed), seed,
+                             opts.start_noise_choices_for(method), reused)
         after_fit = None
         if method == "guided":
             _warn_if_no_step_is_guided(opts)
             fresh = opts.self_recurrence and opts.self_recurrence_noise == "fresh"
             noise = torch.Generator().manual_seed(int(seed) + RECURRENCE_SEED) if fresh else None
-            x0, hist = denoise(ctx, x_T, guided=guidance_enabled(opts), record=record_history, noise=noise)
-            if (opts.guidance_after_fit or opts.reach_steps_after_fit) and guidance_enabled(opts):
+            x0, hist = denoise(ctx, start.x, guided=guided, record=record_history, noise=noise,
+                               first_step=start.steps)
+            if (opts.guidance_after_fit or opts.reach_steps_after_fit) and guided:
                 after_fit = functools.partial(guidance_after_fit, ctx)
         elif method == "rs":
-            x0, hist = denoise(ctx, x_T, guided=False, record=record_history)
+            x0, hist = denoise(ctx, start.x, guided=False, record=record_history, first_step=start.steps)
         elif method == "pd":
-            x0, hist = projected_denoise(ctx, x_T, seed, record=record_history)
+            x0, hist = projected_denoise(ctx, start.x, seed, record=record_history)
         else:
-            x0, hist = refine_after_sampling(ctx, x_T, record=record_history)
+            x0, hist = refine_after_sampling(ctx, start.x, record=record_history)
         return ctx.finish(method, x0, seed, hist, collides=collides, after_fit=after_fit)
 
 
