@@ -14,7 +14,7 @@ import torch
 from armaware_ros.evaluation.synthetic_model import box_cloud, synthetic_grasp_model
 from armaware_ros.guidance import ArmAwareSampler, load_sampler_options
 from armaware_ros.guidance.arm_value import PRUNE_MIN_POSES, ArmConstraints, CostWeights
-from armaware_ros.guidance.context import compiles_network
+from armaware_ros.guidance.context import compiles_models
 from armaware_ros.guidance.denoising import guidance_after_fit, iterations_rows, pose_guidance, splits_batch
 from armaware_ros.guidance.pose_gradient import (
     apply_twist,
@@ -498,20 +498,25 @@ def test_a_large_request_starts_from_the_kept_draws_after_their_unguided_steps(c
     assert choose_start(ctx, x_T, 5, 1, first).steps == 0  # no choice: nothing was denoised
 
 
-def test_large_compiled_requests_predict_noise_through_the_compiled_network(corridor_sampler):
+def test_large_compiled_requests_take_the_networks_faster_forms(corridor_sampler):
     from armaware_ros.guidance.context import _compiled_pose_mlp
 
     cloud = box_cloud((0.59, 0.0, 0.25))
     compiled = corridor_sampler.options.replace(compile_constraints=True)
-    assert compiles_network(compiled, PRUNE_MIN_POSES) and not compiles_network(compiled, PRUNE_MIN_POSES - 1)
-    assert not compiles_network(corridor_sampler.options, 1000)
+    assert compiles_models(compiled, PRUNE_MIN_POSES) and not compiles_models(compiled, PRUNE_MIN_POSES - 1)
+    assert not compiles_models(corridor_sampler.options, 1000)
     ctx = corridor_sampler.context(cloud, None, compiled, PRUNE_MIN_POSES)
-    assert ctx.network_compiled and not corridor_sampler.context(cloud, None, compiled, 40).network_compiled
+    assert ctx.models_compiled and not corridor_sampler.context(cloud, None, compiled, 40).models_compiled
     x = ctx.sampler.initial_noise(PRUNE_MIN_POSES, 3)
     for t in ctx.sampler.timesteps[:2]:
         torch.testing.assert_close(ctx.predict_noise(x, t), ctx.sampler.predict_noise(ctx.cond, x, t),
                                    rtol=1e-5, atol=1e-5)
     assert _compiled_pose_mlp(ctx.model.denoiser).compiled
+    eager = corridor_sampler.context(cloud, None, corridor_sampler.options, PRUNE_MIN_POSES)
+    joints = ctx.hand_joints(x)
+    torch.testing.assert_close(joints, eager.hand_joints(x), rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(ctx.evaluator_logits(x, joints), eager.evaluator_logits(x, joints), rtol=1e-4,
+                               atol=1e-4)
 
 
 def _judged_draws(ctx, x_T, seed: int, K: int, steps: int | None = None):

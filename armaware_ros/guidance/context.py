@@ -39,17 +39,22 @@ from armaware_ros.sim.hand_model import load_hand_config
 # requests each: 121.6 -> 108.5 ms per request; the same samples to the bit).
 _compiled_pose_step = CompiledFunction(guidance_pose_step, "the guidance pose step", dynamic=None)
 _compiled_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_compiled_shared_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _compiled_pose_mlps: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def compiles_network(options: SamplerOptions, num_candidates: int) -> bool:
-    """Whether a request's noise predictions run through torch.compile: with compile_constraints, in
-    requests of PRUNE_MIN_POSES candidates or more. In a 1000-candidate UR5 request the network is
-    about 0.5 of 1.1 s, nearly all of it the start noise choice's 8000-row calls, and between its
-    GEMMs (at this CPU's peak already) the layer norms, FiLM and SiLU make five passes over 8 MB
-    activations, which inductor fuses: about 12 % faster per call, the same predictions to float
-    rounding (1e-6). Smaller requests keep the eager network, so the service's warm-up compiles
-    nothing more and its samples, like the benchmark's, stay as they were."""
+def compiles_models(options: SamplerOptions, num_candidates: int) -> bool:
+    """Whether a request's network calls take their faster forms, the same values to float rounding:
+    with compile_constraints, in requests of PRUNE_MIN_POSES candidates or more.
+    - The noise predictor through torch.compile. In a 1000-candidate UR5 request the network is
+      about 0.5 of 1.1 s, nearly all of it the start noise choice's 8000-row calls, and between its
+      GEMMs (at this CPU's peak already) the layer norms, FiLM and SiLU make five passes over 8 MB
+      activations, which inductor fuses: 8 % faster per 8000-row call (median of 40 alternations).
+    - The joint regressor and the grasp evaluator with their first layer's share of the cloud
+      feature computed once (feature_share): 256 of its 265 / 281 inputs are the feature, the same
+      for every candidate, and the layer is half of each network's work.
+    Smaller requests keep the networks as they were, so the service's warm-up compiles nothing
+    more and its samples, like the benchmark's, stay bit for bit."""
     return options.compile_constraints and num_candidates >= PRUNE_MIN_POSES
 
 
@@ -66,6 +71,14 @@ def _compiled_joint_prediction(regressor) -> CompiledFunction:
         _compiled_predictions[regressor] = CompiledFunction(regressor.predict, "the hand-joint regressor",
                                                             dynamic=None)
     return _compiled_predictions[regressor]
+
+
+def _compiled_shared_prediction(regressor) -> CompiledFunction:
+    """`regressor.predict_with_share` through torch.compile, one per regressor module."""
+    if regressor not in _compiled_shared_predictions:
+        _compiled_shared_predictions[regressor] = CompiledFunction(
+            regressor.predict_with_share, "the hand-joint regressor (shared feature)", dynamic=None)
+    return _compiled_shared_predictions[regressor]
 
 
 class Timer:
@@ -123,7 +136,7 @@ class SamplingContext:
         palm_point: torch.Tensor,
         num_candidates: int | None = None,
     ):
-        """num_candidates: the request's, for compiles_network (None: the eager network)."""
+        """num_candidates: the request's, for compiles_models (None: the networks as they are)."""
         self.sampler = sampler
         self.model = sampler.model
         self.constraints = constraints
@@ -133,7 +146,8 @@ class SamplingContext:
         self.palm_point = palm_point
         self.timer = Timer()
         self.constraint_laps = self.timer.laps("constraints")
-        self.network_compiled = num_candidates is not None and compiles_network(options, num_candidates)
+        self.models_compiled = num_candidates is not None and compiles_models(options, num_candidates)
+        self._feature_shares: dict[str, torch.Tensor] = {}
 
     # ---- weights ------------------------------------------------------------------------
     def weights(self, lambda_c: torch.Tensor, all_on: bool = False) -> CostWeights:
@@ -156,8 +170,8 @@ class SamplingContext:
     # ---- per-step pieces ----------------------------------------------------------------
     @torch.no_grad()
     def predict_noise(self, x: torch.Tensor, t: int) -> torch.Tensor:
-        """The model's noise prediction at x (B, 9) and timestep t (compiled where network_compiled)."""
-        if not self.network_compiled:
+        """The model's noise prediction at x (B, 9) and timestep t (compiled where models_compiled)."""
+        if not self.models_compiled:
             return self.sampler.predict_noise(self.cond, x, t)
         denoiser = self.model.denoiser
         return _compiled_pose_mlp(denoiser)(x, denoiser.conditioning(self.cond.feature, torch.as_tensor(t)))
@@ -190,12 +204,29 @@ class SamplingContext:
                 X[bad, :3, 3] = torch.nan_to_num(X[bad, :3, 3])
             return X
 
+    def feature_share(self, name: str) -> torch.Tensor:
+        """The cloud feature's share of the first layer of the model's `name` network (joint_regressor,
+        evaluator), computed once per request."""
+        if name not in self._feature_shares:
+            with torch.inference_mode():
+                self._feature_shares[name] = getattr(self.model, name).feature_share(self.cond.feature)
+        return self._feature_shares[name]
+
     def hand_joints(self, v: torch.Tensor) -> torch.Tensor:
-        predict = self.model.joint_regressor.predict
-        if self.options.compile_constraints:
-            predict = _compiled_joint_prediction(self.model.joint_regressor)
+        regressor = self.model.joint_regressor
         with self.timer("predict_joints"), torch.inference_mode():
+            if self.models_compiled:
+                return _compiled_shared_prediction(regressor)(v, self.feature_share("joint_regressor"))
+            predict = _compiled_joint_prediction(regressor) if self.options.compile_constraints else regressor.predict
             return predict(v, self.cond.feature)
+
+    def evaluator_logits(self, v: torch.Tensor, hand_joints: torch.Tensor) -> torch.Tensor:
+        """The grasp evaluator's success logits (B,) at the poses of v with the hand joints."""
+        evaluator = self.model.evaluator
+        with torch.inference_mode():
+            if self.models_compiled:
+                return evaluator.forward_with_share(v, hand_joints, self.feature_share("evaluator"))
+            return evaluator(v, hand_joints, self.cond.feature)
 
     def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
                  hand_joints: torch.Tensor | None = None, poses: torch.Tensor | None = None,

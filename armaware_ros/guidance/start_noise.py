@@ -115,8 +115,7 @@ def choose_start(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: in
         value = ctx.evaluate(x0, lam, gradient=False, hand_joints=joints)
         f = torch.nan_to_num(value.f, nan=float("inf"))
         if o.start_noise_evaluator > 0:  # + w (-log P(success)) of the model's evaluator at the same joints
-            with torch.inference_mode():
-                logit = ctx.model.evaluator(x0, joints, ctx.cond.feature)
+            logit = ctx.evaluator_logits(x0, joints)
             f = f - o.start_noise_evaluator * F.logsigmoid(logit).to(f.dtype)
     if o.start_noise_pool == "shared":  # stable: among equal scores, the candidates' own draws first
         rows = torch.argsort(f, stable=True)[:B]

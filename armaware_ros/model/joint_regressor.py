@@ -9,6 +9,7 @@ inside the hand's joint limits.
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from armaware_ros.geometry.pose_vector import POSE_VECTOR_DIM
@@ -59,3 +60,15 @@ class JointRegressor(nn.Module):
     def predict(self, pose_vector: torch.Tensor, feature: torch.Tensor) -> torch.Tensor:
         """Joint angles (B, J) in radians."""
         return self.stats.unstandardize(self(pose_vector, feature))
+
+    def feature_share(self, feature: torch.Tensor) -> torch.Tensor:
+        """The first layer's part that one cloud's feature (1, F) contributes, bias included: (1, H).
+        256 of the layer's 265 inputs are the feature, the same for every candidate of a cloud."""
+        first = self.mlp[0]
+        return F.linear(feature, first.weight[:, POSE_VECTOR_DIM:], first.bias)
+
+    def predict_with_share(self, pose_vector: torch.Tensor, share: torch.Tensor) -> torch.Tensor:
+        """predict's joints (to float rounding: the first layer's sum is split) from feature_share."""
+        first = self.mlp[0]
+        h = F.linear(pose_vector, first.weight[:, :POSE_VECTOR_DIM]) + share
+        return self.stats.unstandardize(self.mlp[1:](h))
