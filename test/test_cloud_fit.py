@@ -15,7 +15,7 @@ from armaware_ros.data import dataset
 from armaware_ros.data.objects import convex_parts
 from armaware_ros.geometry.pose_vector import matrix_to_pose7
 from armaware_ros.model import GraspSampler, load_grasp_model
-from armaware_ros.model.cloud_fit import CloudFitOptions, HandCloudFit, primitive_depth
+from armaware_ros.model.cloud_fit import CloudFitOptions, HandCloudFit, _backoff_stages, primitive_depth
 from armaware_ros.sim.depth_camera import DepthCamera
 from armaware_ros.sim.grasp_check import GraspCheck
 from armaware_ros.sim.hand_model import HandModel
@@ -117,6 +117,32 @@ def test_fit_backs_off_until_clear_and_stops_fingers_at_first_contact(fit):
     # a finger touching nothing closes at most max_extra_closing beyond the prediction
     limit = joints + o.max_extra_closing * fit._closing.float() + 1e-6
     assert (out.joints <= limit).all()
+
+
+def test_each_hand_takes_its_first_clear_backoff_across_the_stages(fit):
+    """Hands pushed 0-6 cm into the box need from none to all ten backoffs (and some more than ten):
+    each gets the first backoff at which its opened hand is clear, as testing every backoff gives."""
+    assert _backoff_stages(10) == [[1], [2, 3], [4, 5, 6, 7], [8, 9, 10]] and _backoff_stages(0) == []
+    pts = box_surface()
+    o = fit.options
+    depths = torch.linspace(-0.002, 0.06, 24)
+    poses = torch.eye(4).repeat(len(depths), 1, 1)
+    poses[:, :3, :3] = torch.tensor([[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]])
+    poses[:, 0, 3] = 0.03 + 0.0204 - depths
+    poses[:, 2, 3] = 0.07
+    joints = torch.tensor(fit.config.open_pose, dtype=torch.float32).repeat(len(depths), 1)
+    out = fit.fit(poses, joints, pts)
+    opened = torch.maximum(joints - o.opening * fit._closing.float(), fit._lower.float())
+    expected = []
+    for b in range(len(depths)):
+        clear = [k for k in range(o.backoff_steps + 1) if fit.depth(
+            (poses[b] + torch.tensor([[0, 0, 0, k * o.backoff_step], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]))[None],
+            opened[b:b + 1], pts)[0].max() <= o.penetration_tolerance]
+        expected.append(clear[0] if clear else -1)
+    expected = torch.tensor(expected)
+    assert torch.equal(out.fitted, expected >= 0)
+    torch.testing.assert_close(out.backoff_m, torch.where(expected > 0, expected * o.backoff_step, 0.0).float())
+    assert {1, 2, 3}.issubset(set(expected.tolist())) and (expected >= 4).any() and (expected < 0).any()
 
 
 def test_closing_all_steps_at_once_equals_the_stepwise_loop(fit):
