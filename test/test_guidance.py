@@ -351,6 +351,35 @@ def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
     assert sum(rows) < 200 * 8
 
 
+def test_an_evaluation_for_the_lowest_keeps_them_exact_and_skips_the_others(ur5):
+    """lowest = (count, offset), the start noise choice's shared pool: g is exact wherever g + offset
+    is among the count lowest, the same count lowest in the same order, +inf only where the bounds
+    rule a pose out, and fewer branches evaluated than by the branch pruning alone."""
+    c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
+    B, count = 400, 60
+    gen = torch.Generator().manual_seed(9)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
+        B, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    x[:80, :3, 3] += 0.3  # out of reach
+    hand = 0.3 * torch.rand(B, 16, generator=gen, dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((B,), 30.0, dtype=torch.float64), alpha=0.7)
+    offset = 0.5 * torch.rand(B, generator=gen, dtype=torch.float64)
+    rows = []
+    inner = c._arm_clearance_rows
+    c._arm_clearance_rows = lambda fk, r, dtype: (rows.append(r.numel()), inner(fk, r, dtype))[1]
+    full = c.evaluate(x, w, hand_joints=hand, gradient=False)
+    pruned_rows, rows[:] = sum(rows), []
+    lowest = c.evaluate(x, w, hand_joints=hand, gradient=False, lowest=(count, offset))
+    assert sum(rows) < pruned_rows
+    exact = torch.isfinite(lowest.f)
+    assert torch.equal(lowest.f[exact], full.f[exact]) and (~exact).sum() > B // 2
+    order = torch.argsort(full.f + offset, stable=True)[:count]
+    assert exact[order].all()
+    assert torch.equal(torch.argsort(lowest.f + offset, stable=True)[:count], order)
+    assert torch.equal(c.evaluate(x, w, hand_joints=hand, gradient=False, lowest=(B, offset)).f, full.f)
+
+
 def test_evaluation_at_a_given_branch(ur5):
     """branch_per_step's evaluation: at q*'s own branch it gives the full evaluation's values;
     at another branch that branch's q, whatever its cost."""

@@ -161,6 +161,7 @@ class ArmConstraints:
         with self._compiled_lock:
             if x.shape[0] >= PRUNE_MIN_POSES and kwargs.get("branch") is None:
                 return self._pruned_compiled(x, weights, **kwargs)
+            kwargs.pop("lowest", None)  # every f is exact without the pruning, and the graph keeps its inputs
             return self._compiled_evaluate(x, weights, prune_branches=False, check=False, **kwargs)
 
     def _prepare_caches(self) -> None:
@@ -174,12 +175,14 @@ class ArmConstraints:
             self._caches_prepared = True
 
     def _pruned_compiled(self, x: torch.Tensor, weights: CostWeights, q_cur=None, q_ref=None, hand_joints=None,
-                         num_ik_solutions=None, gradient: bool = True, branch=None) -> ArmValue:
+                         num_ik_solutions=None, gradient: bool = True, branch=None, lowest=None) -> ArmValue:
         """evaluate_compiled's path for large batches: compiled terms, the eager rest of the
         pruning, compiled value (`branch` is always None here: evaluate_compiled routes it)."""
-        terms, fk32, first_branch = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions)
-        d_arm, s_arm = self._remaining_clearance(fk32, *first_branch)
-        return self._compiled_value(x, weights, terms, d_arm, s_arm, q_cur, gradient)
+        terms, fk32, (d_arm, s_arm, more, bounds) = self._compiled_terms(x, weights, q_cur, q_ref, hand_joints,
+                                                                         num_ik_solutions)
+        more, exact = _possibly_lowest(more, bounds, lowest)
+        d_arm, s_arm = self._remaining_clearance(fk32, d_arm, s_arm, more)
+        return _only_exact(self._compiled_value(x, weights, terms, d_arm, s_arm, q_cur, gradient), exact)
 
     def _check_inputs(self, x, q_cur, q_ref, hand_joints, compiled: bool = False) -> None:
         """The validation `evaluate` does unless check=False: outside the compiled graph, whose
@@ -235,7 +238,8 @@ class ArmConstraints:
         d, _ = self._sphere_clearance(fk.R.reshape(B * K, F_, 3, 3), fk.p.reshape(B * K, F_, 3), self._subset)
         return d.view(B, K)
 
-    def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs) -> tuple[torch.Tensor, torch.Tensor]:
+    def _pruned_arm_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs, lowest=None
+                              ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
         """arm_clearance for the branches that can be q* only; for the others an upper bound.
 
         Any subset of the spheres bounds the clearance from above (here the largest sphere of
@@ -245,15 +249,18 @@ class ArmConstraints:
         evaluated first; a branch whose bound exceeds that branch's f cannot be the argmin and
         keeps its bound, so its f stays above the minimum. g, q* and grad g are those of the
         full evaluation. UR5, 1000 candidates in S1: about half the branches are evaluated.
-        fk may be float32 (the kernel's dtype); the clearances are returned in d_hand's dtype."""
-        d_arm, s_arm, more = self._first_branch_clearance(fk, d_hand, costs)
-        return self._remaining_clearance(fk, d_arm, s_arm, more)
+        fk may be float32 (the kernel's dtype); the clearances are returned in d_hand's dtype.
+        With `lowest` (evaluate's), also the poses whose f is exact (None: all of them)."""
+        d_arm, s_arm, more, bounds = self._first_branch_clearance(fk, d_hand, costs)
+        more, exact = _possibly_lowest(more, bounds, lowest)
+        return (*self._remaining_clearance(fk, d_arm, s_arm, more), exact)
 
     def _first_branch_clearance(self, fk: FkResult, d_hand: torch.Tensor, costs
-                                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
         """_pruned_arm_clearance's first part, without data-dependent shapes: the clearance (B * K,)
-        with the branch of smallest bound evaluated and the bound elsewhere, its sphere, and the
-        branches (B * K,) bool that still need evaluating."""
+        with the branch of smallest bound evaluated and the bound elsewhere, its sphere, the
+        branches (B * K,) bool that still need evaluating, and per pose (B,) g's lower bound (the
+        smallest branch bound) and upper bound (f of the evaluated branch)."""
         B, K = fk.R.shape[:2]
         d_sub = self._subset_clearance(fk).to(d_hand.dtype).reshape(-1)
         d_bound = torch.minimum(d_sub.view(B, K), d_hand[:, None])
@@ -266,7 +273,7 @@ class ArmConstraints:
         f_first = costs(torch.minimum(d_arm.view(B, K), d_bound))[0].gather(1, first[:, None])
         more = (bound <= f_first).view(-1)
         more[rows] = False
-        return d_arm, s_arm, more
+        return d_arm, s_arm, more, (bound.gather(1, first[:, None]).squeeze(1), f_first.squeeze(1))
 
     def _remaining_clearance(self, fk: FkResult, d_arm: torch.Tensor, s_arm: torch.Tensor, more: torch.Tensor
                              ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -312,6 +319,7 @@ class ArmConstraints:
         check: bool = True,
         laps=None,
         branch: torch.Tensor | None = None,
+        lowest: tuple[int, torch.Tensor] | None = None,
     ) -> ArmValue:
         """x (B, 4, 4) float64 wrist poses in the base frame.
 
@@ -328,6 +336,10 @@ class ArmConstraints:
         branch (B,): evaluate only this branch of each pose's IK set (an index into the set that
         num_ik_solutions leaves), which is then q*: FK, clearance and costs for one configuration
         per pose instead of K (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
+        lowest (count, offset (B,)): only g is wanted, and only where g + offset may be among the
+        `count` lowest (the start noise choice's shared pool); where the pruning's bounds show that
+        it cannot be, the arm's clearance of the other branches is skipped and f is +inf (the other
+        fields are then those of the branches evaluated). Without pruning every f is exact.
 
         Three parts: the terms of every branch before the arm's clearance (_branch_terms), the
         arm's clearance (pruned or not), and q*, the value and its gradient (_value_at_argmin);
@@ -340,11 +352,14 @@ class ArmConstraints:
         if prune_branches is None:
             prune_branches = x.shape[0] >= PRUNE_MIN_POSES and branch is None
         terms = self._branch_terms(x, weights, q_cur, q_ref, hand_joints, num_ik_solutions, branch, laps)
+        exact = None
         if prune_branches:
-            d_arm, s_arm = self._pruned_arm_clearance(terms.fk, terms.d_hand, functools.partial(_costs, terms, weights))
+            d_arm, s_arm, exact = self._pruned_arm_clearance(terms.fk, terms.d_hand,
+                                                             functools.partial(_costs, terms, weights), lowest)
         else:
             d_arm, s_arm = self.arm_clearance(terms.fk)  # (B, K)
-        return self._value_at_argmin(x, weights, terms, d_arm, s_arm, q_cur, gradient, branch, laps)
+        return _only_exact(self._value_at_argmin(x, weights, terms, d_arm, s_arm, q_cur, gradient, branch, laps),
+                           exact)
 
     def _branch_terms(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions, branch,
                       laps=None, fusible: bool = False) -> BranchTerms:
@@ -501,6 +516,32 @@ class BranchTerms:
     hand_local: torch.Tensor | None  # the hand's sphere centres in the hand frame, (S, 3) or (B, S, 3)
     d_hand: torch.Tensor  # (B,) the hand's smallest clearance (+inf without hand spheres)
     s_hand: torch.Tensor  # (B,) the hand sphere attaining it
+
+
+def _possibly_lowest(more: torch.Tensor, bounds: tuple[torch.Tensor, torch.Tensor], lowest
+                     ) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """The branches still to evaluate (B * K,) and the poses (B,) whose g + offset may be among the
+    `count` lowest of lowest = (count, offset) (None: all poses, the branches unchanged). Of the B
+    poses, the count with the lowest upper bound (g of the branch evaluated) + offset are at most the
+    cut, and so is the count-th lowest g + offset: a pose whose lower bound + offset exceeds the cut
+    (with a margin for rounding between the compiled graphs) is not among them. UR5 S1, the 8000 draws
+    of a 1000-candidate request: 26,300 of 64,000 branches left to evaluate before this, 20-30 ms."""
+    if lowest is None:
+        return more, None
+    count, offset = lowest
+    lower, upper = bounds
+    if count >= lower.shape[0]:
+        return more, None
+    cut = torch.kthvalue(torch.nan_to_num(upper + offset, nan=float("inf")), count).values
+    exact = torch.nan_to_num(lower + offset, nan=float("-inf")) <= cut + 1e-9 * cut.abs() + 1e-12
+    return more & exact.repeat_interleave(more.shape[0] // lower.shape[0]), exact
+
+
+def _only_exact(value: ArmValue, exact: torch.Tensor | None) -> ArmValue:
+    """value with f = +inf where it is not exact (_possibly_lowest)."""
+    if exact is not None:
+        value.f = torch.where(exact, value.f, torch.full_like(value.f, float("inf")))
+    return value
 
 
 def _costs(terms: BranchTerms, weights: CostWeights, d: torch.Tensor

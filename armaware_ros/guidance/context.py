@@ -230,10 +230,12 @@ class SamplingContext:
 
     def evaluate(self, v: torch.Tensor, lambda_c: torch.Tensor, gradient: bool, all_on: bool = False,
                  hand_joints: torch.Tensor | None = None, poses: torch.Tensor | None = None,
-                 branch: torch.Tensor | None = None) -> ArmValue:
+                 branch: torch.Tensor | None = None, lowest: tuple[int, torch.Tensor] | None = None) -> ArmValue:
         """g, q* (and grad g) at the poses of normalized vectors v (B, 9). poses: self.poses(v)
         where the caller has them already (used without the gradient only: the gradient needs
-        the degenerate flags of this v). branch (B,): evaluate that IK branch only (q* = it)."""
+        the degenerate flags of this v). branch (B,): evaluate that IK branch only (q* = it).
+        lowest (count, offset): g is wanted only where g + offset may be among the count lowest
+        (ArmConstraints.evaluate; f is +inf where the evaluation shows it cannot be)."""
         X = self.poses(v) if poses is None or gradient else poses
         if hand_joints is None and self.constraints.use_hand_spheres:
             hand_joints = self.hand_joints(v)
@@ -253,6 +255,7 @@ class SamplingContext:
                 num_ik_solutions=self.options.num_ik_solutions,
                 gradient=gradient,
                 branch=branch,
+                lowest=lowest,
             )
         if gradient and self.degenerate.any():
             keep = (~self.degenerate).to(torch.float64)[:, None]

@@ -110,13 +110,15 @@ def choose_start(ctx: SamplingContext, x_T: torch.Tensor, seed: int, choices: in
             if i + 1 == keep_steps:
                 kept = x
         x0 = out.pred_original_sample
-        joints = ctx.hand_joints(x0) if o.start_noise_evaluator > 0 else None
-        lam = torch.full((K * B,), o.lambda_c_init, dtype=torch.float64)
-        value = ctx.evaluate(x0, lam, gradient=False, hand_joints=joints)
-        f = torch.nan_to_num(value.f, nan=float("inf"))
+        joints, offset = None, torch.zeros(K * B, dtype=torch.float64)
         if o.start_noise_evaluator > 0:  # + w (-log P(success)) of the model's evaluator at the same joints
-            logit = ctx.evaluator_logits(x0, joints)
-            f = f - o.start_noise_evaluator * F.logsigmoid(logit).to(f.dtype)
+            joints = ctx.hand_joints(x0)
+            offset = -(o.start_noise_evaluator * F.logsigmoid(ctx.evaluator_logits(x0, joints)).to(offset.dtype))
+        lam = torch.full((K * B,), o.lambda_c_init, dtype=torch.float64)
+        # the shared pool keeps the B lowest: g of the other draws need not be exact
+        lowest = (B, offset) if o.start_noise_pool == "shared" else None
+        value = ctx.evaluate(x0, lam, gradient=False, hand_joints=joints, lowest=lowest)
+        f = torch.nan_to_num(value.f, nan=float("inf")) + offset
     if o.start_noise_pool == "shared":  # stable: among equal scores, the candidates' own draws first
         rows = torch.argsort(f, stable=True)[:B]
     else:
