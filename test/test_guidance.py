@@ -266,6 +266,18 @@ def test_compiled_evaluation_matches_the_eager_one(ur5):
     assert eager.clearance.lt(0).any()  # the collision branch of the gradient is exercised
 
 
+def _poses_near_the_arm(ur5, B: int, seed: int, far: int):
+    """B wrist poses of configurations near a working pose, the first `far` moved 0.3 m out of
+    reach, random hand joints, and the generator that drew them."""
+    gen = torch.Generator().manual_seed(seed)
+    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
+        B, 6, generator=gen, dtype=torch.float64)
+    x = ur5.wrist_pose(q)
+    x[:far, :3, 3] += 0.3  # out of reach
+    hand = 0.3 * torch.rand(B, 16, generator=gen, dtype=torch.float64)
+    return x, hand, gen
+
+
 def test_compiled_evaluation_of_a_large_batch_keeps_the_branch_pruning(ur5):
     """From PRUNE_MIN_POSES poses on, evaluate_compiled runs two graphs around the eager pruned
     clearance: the same q*, g and gradient as the eager evaluation, through both graphs, with
@@ -274,12 +286,7 @@ def test_compiled_evaluation_of_a_large_batch_keeps_the_branch_pruning(ur5):
 
     c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
     B = PRUNE_MIN_POSES
-    gen = torch.Generator().manual_seed(3)
-    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
-        B, 6, generator=gen, dtype=torch.float64)
-    x = ur5.wrist_pose(q)
-    x[:50, :3, 3] += 0.3  # out of reach
-    hand = 0.3 * torch.rand(B, 16, generator=gen, dtype=torch.float64)
+    x, hand, _ = _poses_near_the_arm(ur5, B, seed=3, far=50)
     q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
     w = CostWeights(lambda_c=torch.full((B,), 30.0, dtype=torch.float64), alpha=0.7)
     eager = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
@@ -330,12 +337,7 @@ def test_branch_pruning_gives_the_full_evaluation(ur5, switch):
     """Clearances of branches that cannot be q* are skipped: g, q*, every term at q* and the
     gradient are bit-identical to evaluating all branches, and some branches are skipped."""
     c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
-    gen = torch.Generator().manual_seed(7)
-    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
-        200, 6, generator=gen, dtype=torch.float64)
-    x = ur5.wrist_pose(q)
-    x[:40, :3, 3] += 0.3  # out of reach
-    hand = 0.3 * torch.rand(200, 16, generator=gen, dtype=torch.float64)
+    x, hand, _ = _poses_near_the_arm(ur5, 200, seed=7, far=40)
     q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
     w = CostWeights(lambda_c=torch.full((200,), 30.0, dtype=torch.float64), alpha=0.7, **switch)
     full = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, prune_branches=False)
@@ -357,12 +359,7 @@ def test_an_evaluation_for_the_lowest_keeps_them_exact_and_skips_the_others(ur5)
     rule a pose out, and fewer branches evaluated than by the branch pruning alone."""
     c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
     B, count = 400, 60
-    gen = torch.Generator().manual_seed(9)
-    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
-        B, 6, generator=gen, dtype=torch.float64)
-    x = ur5.wrist_pose(q)
-    x[:80, :3, 3] += 0.3  # out of reach
-    hand = 0.3 * torch.rand(B, 16, generator=gen, dtype=torch.float64)
+    x, hand, gen = _poses_near_the_arm(ur5, B, seed=9, far=80)
     w = CostWeights(lambda_c=torch.full((B,), 30.0, dtype=torch.float64), alpha=0.7)
     offset = 0.5 * torch.rand(B, generator=gen, dtype=torch.float64)
     rows = []
@@ -384,11 +381,7 @@ def test_evaluation_at_a_given_branch(ur5):
     """branch_per_step's evaluation: at q*'s own branch it gives the full evaluation's values;
     at another branch that branch's q, whatever its cost."""
     c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
-    gen = torch.Generator().manual_seed(8)
-    q = torch.tensor([0.0, -1.0, 1.6, -2.2, -1.5708, 0.0], dtype=torch.float64) + 0.5 * torch.randn(
-        100, 6, generator=gen, dtype=torch.float64)
-    x = ur5.wrist_pose(q)
-    hand = 0.3 * torch.rand(100, 16, generator=gen, dtype=torch.float64)
+    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
     q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
     w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
     full = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
