@@ -326,10 +326,10 @@ def test_compiled_pose_step_and_joint_regressor_match_the_eager_ones(corridor_sa
         assert torch.equal(eager[3], torch.zeros(9)) and eager.abs().sum() > 0
     regressor = corridor_sampler.model.joint_regressor
     feature = torch.randn(1, corridor_sampler.model.config.feature_dim, generator=gen)
-    predict = context._compiled_joint_prediction(regressor)
+    predict = context._compiled_method(regressor, "predict")
     with torch.inference_mode():
         torch.testing.assert_close(predict(v, feature), regressor.predict(v, feature), rtol=1e-6, atol=1e-6)
-    assert predict.compiled and context._compiled_joint_prediction(regressor) is predict
+    assert predict.compiled and context._compiled_method(regressor, "predict") is predict
 
 
 @pytest.mark.parametrize("switch", [{}, {"use_collision": False}, {"use_reach": False}, {"use_joint": False}])
@@ -521,7 +521,7 @@ def test_a_large_request_starts_from_the_kept_draws_after_their_unguided_steps(c
 
 
 def test_large_compiled_requests_take_the_networks_faster_forms(corridor_sampler):
-    from armaware_ros.guidance.context import _compiled_pose_mlp
+    from armaware_ros.guidance.context import _compiled_method
 
     cloud = box_cloud((0.59, 0.0, 0.25))
     compiled = corridor_sampler.options.replace(compile_constraints=True)
@@ -533,7 +533,7 @@ def test_large_compiled_requests_take_the_networks_faster_forms(corridor_sampler
     for t in ctx.sampler.timesteps[:2]:
         torch.testing.assert_close(ctx.predict_noise(x, t), ctx.sampler.predict_noise(ctx.cond, x, t),
                                    rtol=1e-5, atol=1e-5)
-    assert _compiled_pose_mlp(ctx.model.denoiser).compiled
+    assert _compiled_method(ctx.model.denoiser, "pose_mlp").compiled
     eager = corridor_sampler.context(cloud, None, corridor_sampler.options, PRUNE_MIN_POSES)
     joints = ctx.hand_joints(x)
     torch.testing.assert_close(joints, eager.hand_joints(x), rtol=1e-5, atol=1e-5)

@@ -38,9 +38,14 @@ from armaware_ros.sim.hand_model import load_hand_config
 # joint regressor are ~150 small eager kernels per denoising step (one-off A/B in process, 20
 # requests each: 121.6 -> 108.5 ms per request; the same samples to the bit).
 _compiled_pose_step = CompiledFunction(guidance_pose_step, "the guidance pose step", dynamic=None)
-_compiled_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_compiled_shared_predictions: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_compiled_pose_mlps: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# The model methods that compile_constraints runs through torch.compile, and how their
+# compilation is named in the log; one CompiledFunction per module and method (_compiled_method).
+_COMPILED_METHODS = {
+    "predict": "the hand-joint regressor",
+    "predict_with_share": "the hand-joint regressor (shared feature)",
+    "pose_mlp": "the noise predictor",
+}
+_compiled_methods: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def compiles_models(options: SamplerOptions, num_candidates: int) -> bool:
@@ -58,27 +63,12 @@ def compiles_models(options: SamplerOptions, num_candidates: int) -> bool:
     return options.compile_constraints and num_candidates >= PRUNE_MIN_POSES
 
 
-def _compiled_pose_mlp(denoiser) -> CompiledFunction:
-    """The noise predictor's per-candidate part through torch.compile, one per module."""
-    if denoiser not in _compiled_pose_mlps:
-        _compiled_pose_mlps[denoiser] = CompiledFunction(denoiser.pose_mlp, "the noise predictor", dynamic=None)
-    return _compiled_pose_mlps[denoiser]
-
-
-def _compiled_joint_prediction(regressor) -> CompiledFunction:
-    """`regressor.predict` through torch.compile, one per regressor module."""
-    if regressor not in _compiled_predictions:
-        _compiled_predictions[regressor] = CompiledFunction(regressor.predict, "the hand-joint regressor",
-                                                            dynamic=None)
-    return _compiled_predictions[regressor]
-
-
-def _compiled_shared_prediction(regressor) -> CompiledFunction:
-    """`regressor.predict_with_share` through torch.compile, one per regressor module."""
-    if regressor not in _compiled_shared_predictions:
-        _compiled_shared_predictions[regressor] = CompiledFunction(
-            regressor.predict_with_share, "the hand-joint regressor (shared feature)", dynamic=None)
-    return _compiled_shared_predictions[regressor]
+def _compiled_method(module, name: str) -> CompiledFunction:
+    """`module.<name>` (one of _COMPILED_METHODS) through torch.compile, one per module and method."""
+    methods = _compiled_methods.setdefault(module, {})
+    if name not in methods:
+        methods[name] = CompiledFunction(getattr(module, name), _COMPILED_METHODS[name], dynamic=None)
+    return methods[name]
 
 
 class Timer:
@@ -174,7 +164,7 @@ class SamplingContext:
         if not self.models_compiled:
             return self.sampler.predict_noise(self.cond, x, t)
         denoiser = self.model.denoiser
-        return _compiled_pose_mlp(denoiser)(x, denoiser.conditioning(self.cond.feature, torch.as_tensor(t)))
+        return _compiled_method(denoiser, "pose_mlp")(x, denoiser.conditioning(self.cond.feature, torch.as_tensor(t)))
 
     def denoise_step(self, x: torch.Tensor, t: int) -> DDIMStepOutput:
         """One DDIM step of the sampler's own schedule from x at timestep t."""
@@ -216,8 +206,8 @@ class SamplingContext:
         regressor = self.model.joint_regressor
         with self.timer("predict_joints"), torch.inference_mode():
             if self.models_compiled:
-                return _compiled_shared_prediction(regressor)(v, self.feature_share("joint_regressor"))
-            predict = _compiled_joint_prediction(regressor) if self.options.compile_constraints else regressor.predict
+                return _compiled_method(regressor, "predict_with_share")(v, self.feature_share("joint_regressor"))
+            predict = _compiled_method(regressor, "predict") if self.options.compile_constraints else regressor.predict
             return predict(v, self.cond.feature)
 
     def evaluator_logits(self, v: torch.Tensor, hand_joints: torch.Tensor) -> torch.Tensor:
