@@ -194,10 +194,11 @@ class HandCloudFit:
         for backoffs in _backoff_stages(o.backoff_steps):
             if len(pending) == 0:
                 break
-            T, found = self._back_off(T0, T, opened, approach, pending, backoffs, pts)
-            fitted[pending[found >= 0]] = True
-            steps_back[pending[found >= 0]] = found[found >= 0]
-            pending = pending[found < 0]
+            found = self._back_off(T0, T, opened, approach, pending, backoffs, pts)
+            cleared = found >= 0
+            fitted[pending[cleared]] = True
+            steps_back[pending[cleared]] = found[cleared]
+            pending = pending[~cleared]
         T = torch.where(fitted[:, None, None], T, T0)
         # Close every finger in steps until one of its primitives reaches a cloud point; a finger
         # that would go below the support plane stops where it is.
@@ -212,9 +213,9 @@ class HandCloudFit:
         backoff = torch.where(fitted, steps_back.to(dtype) * o.backoff_step, torch.zeros(B, dtype=dtype))
         return CloudFitResult(T.to(wrist_poses.dtype), q.to(joints.dtype), backoff, fitted, touching)
 
-    def _back_off(self, T0, T, opened, approach, pending, backoffs, pts) -> tuple[torch.Tensor, torch.Tensor]:
+    def _back_off(self, T0, T, opened, approach, pending, backoffs, pts) -> torch.Tensor:
         """The hands `pending` (indices) at the backoffs `backoffs` (steps along -approach) in one
-        batched test: T with each hand's first clear backoff among them set, and that backoff (or -1)."""
+        batched test: each hand's first clear backoff among them (-1: none), its pose set in T."""
         o = self.options
         k = torch.as_tensor(backoffs, dtype=T0.dtype)
         Tk = T0[pending, None].repeat(1, len(k), 1, 1)
@@ -224,7 +225,7 @@ class HandCloudFit:
         hit = clear.any(dim=1)
         first = clear.to(torch.int8).argmax(dim=1)
         T[pending[hit]] = Tk[torch.nonzero(hit).squeeze(1), first[hit]]
-        return T, torch.where(hit, torch.as_tensor(backoffs)[first], -1)
+        return torch.where(hit, torch.as_tensor(backoffs)[first], -1)
 
     def _close_stepwise(self, T, opened, limit, closing, fitted, n_steps, pts, support_z):
         """The closing loop one step at a time, testing only the hands with a finger still moving."""
