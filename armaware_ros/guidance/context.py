@@ -53,8 +53,9 @@ def compiles_models(options: SamplerOptions, num_candidates: int) -> bool:
     with compile_constraints, in requests of PRUNE_MIN_POSES candidates or more.
     - The noise predictor through torch.compile. In a 1000-candidate UR5 request the network is
       about 0.5 of 1.1 s, nearly all of it the start noise choice's 8000-row calls, and between its
-      GEMMs (at this CPU's peak already) the layer norms, FiLM and SiLU make five passes over 8 MB
-      activations, which inductor fuses: 8 % faster per 8000-row call (median of 40 alternations).
+      GEMMs (about 150 GFLOP/s on this CPU; oneDNN's no faster) the layer norms, FiLM and SiLU make
+      five passes over 8 MB activations, which inductor fuses: 8 % faster per 8000-row call (median
+      of 40 alternations).
     - The joint regressor and the grasp evaluator with their first layer's share of the cloud
       feature computed once (feature_share): 256 of its 265 / 281 inputs are the feature, the same
       for every candidate, and the layer is half of each network's work.
