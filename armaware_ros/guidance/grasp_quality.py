@@ -13,7 +13,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-from armaware_ros.guidance.pose_gradient import skew
+from armaware_ros.geometry.twist import skew
 from armaware_ros.model.normalization import PoseNormalizer
 
 

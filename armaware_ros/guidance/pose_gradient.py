@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import torch
 
+from armaware_ros.geometry.twist import skew
 from armaware_ros.model.normalization import PoseNormalizer
 
 
@@ -34,19 +35,6 @@ def twist_to_vector_gradient(grad_twist: torch.Tensor, v: torch.Tensor, normaliz
         s = (g[:, :3] * T[:, :3, 3]).sum() + (g[:, 3:] * rot).sum()
         (grad,) = torch.autograd.grad(s, vv)
     return grad.detach()
-
-
-def skew(r: torch.Tensor) -> torch.Tensor:
-    """[r]x (..., 3, 3): skew(r) @ u = r x u."""
-    z = torch.zeros_like(r[..., 0])
-    return torch.stack(
-        [
-            torch.stack([z, -r[..., 2], r[..., 1]], dim=-1),
-            torch.stack([r[..., 2], z, -r[..., 0]], dim=-1),
-            torch.stack([-r[..., 1], r[..., 0], z], dim=-1),
-        ],
-        dim=-2,
-    )
 
 
 def palm_point_nullspace(grad_twist: torch.Tensor, wrist: torch.Tensor, palm_point: torch.Tensor) -> torch.Tensor:
