@@ -199,7 +199,6 @@ class HandCloudFit:
             fitted[pending[cleared]] = True
             steps_back[pending[cleared]] = found[cleared]
             pending = pending[~cleared]
-        T = torch.where(fitted[:, None, None], T, T0)
         # Close every finger in steps until one of its primitives reaches a cloud point; a finger
         # that would go below the support plane stops where it is.
         limit = torch.minimum(q0 + o.max_extra_closing * closing, self._upper.to(dtype))
