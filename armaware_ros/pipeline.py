@@ -108,10 +108,12 @@ class GraspPipeline:
         idx = np.flatnonzero(rows)
         x = torch.as_tensor(res.wrist_poses[idx], dtype=torch.float64)
         sols = self.arm.ik(x, q_ref=torch.as_tensor(q_ref, dtype=torch.float64))
+        if sampler.options.ik_order == "nearest":
+            sols = sols.nearest_first(torch.as_tensor(q_ref, dtype=torch.float64))
         keep = sampler.options.num_ik_solutions  # the branches the sampler chose from
         q = sols.q[:, :keep].to(torch.float64)  # (N, K, n)
         exact, within_limits = sols.exact[:, :keep], sols.within_limits[:, :keep]
-        constraints = sampler.constraints(sampler.options.hand_spheres)
+        constraints = sampler.constraints(sampler.options.hand_spheres, sampler.options.ik_order)
         clearance, _ = constraints.arm_clearance(self.arm.fk(q))
         if constraints.use_hand_spheres:
             # at least two rows: a batch of one compiles the hand's compiled helpers again (seconds)

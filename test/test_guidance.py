@@ -395,6 +395,36 @@ def test_evaluation_at_a_given_branch(ur5):
     assert (moved.f >= full.f - 1e-9).all() and (moved.f > full.f + 1e-6).any()
 
 
+def test_the_nearest_ik_order_keeps_the_branches_nearest_q_cur(ur5):
+    """ik_order nearest: num_ik_solutions keeps the branches nearest q_cur in joints, so the kept
+    set is not the solver's first K; over all branches q* and g are the solver order's."""
+    scene = load_scene("s1_corridor")
+    solver, nearest = ArmConstraints(ur5, scene), ArmConstraints(ur5, scene, ik_order="nearest")
+    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    every = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
+    two = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
+    dist = ((every.ik_solutions - q_cur) ** 2).sum(-1)
+    kept = every.ik_solutions.gather(1, dist.argsort(dim=1)[:, :2, None].expand(-1, -1, 6))
+    torch.testing.assert_close(two.ik_solutions, kept)
+    first_two = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
+    assert not torch.allclose(two.ik_solutions, first_two.ik_solutions)
+    all_nearest = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
+    torch.testing.assert_close(all_nearest.q, every.q)
+    torch.testing.assert_close(all_nearest.f, every.f)
+
+
+def test_the_sampler_takes_the_ik_order_option(corridor_sampler):
+    cloud = box_cloud((0.59, 0.0, 0.25))
+    first = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options={"num_ik_solutions": 2})
+    near = corridor_sampler.sample(cloud, num_candidates=16, seed=2,
+                                   options={"num_ik_solutions": 2, "ik_order": "nearest"})
+    assert not np.allclose(first.pose_vectors, near.pose_vectors)
+    with pytest.raises(ValueError, match="ik_order"):
+        load_sampler_options(ik_order="random")
+
+
 def test_reach_gradient_points_back_into_the_workspace(ur5):
     c = ArmConstraints(ur5, load_scene("b_boundary"), hand_spheres=False)
     x = ur5.wrist_pose(ur5.home.expand(4, 6).clone())

@@ -79,6 +79,22 @@ def test_ur5_branch_order_is_stable_under_small_pose_changes(ur5):
     assert cross.diagonal(dim1=1, dim2=2).median() < 2e-3
 
 
+def test_nearest_first_orders_each_poses_branches_by_joint_distance(ur5):
+    q = random_q(ur5, 50)
+    x = ur5.wrist_pose(q)
+    x[:5, 0, 3] += 3.0  # out of reach: exact travels with its branch
+    sol = ur5.ik(x)
+    q_ref = ur5.home
+    near = sol.nearest_first(q_ref)
+    dist = ((near.q - q_ref) ** 2).sum(-1)
+    assert (dist[:, 1:] >= dist[:, :-1]).all()
+    order = ((sol.q - q_ref) ** 2).sum(-1).argsort(dim=1, stable=True)
+    assert torch.equal(near.exact, sol.exact.gather(1, order))
+    assert torch.equal(near.within_limits, sol.within_limits.gather(1, order))
+    assert not near.exact[:5].any()
+    assert torch.equal(near.q, sol.q.gather(1, order[..., None].expand(-1, -1, 6)))
+
+
 def test_ur5_unreachable_poses_give_finite_flagged_nearest_configurations(ur5):
     x = ur5.wrist_pose(ur5.home.expand(4, 6))
     x[:, 0, 3] += torch.tensor([2.0, 5.0, -3.0, 1.5], dtype=torch.float64)

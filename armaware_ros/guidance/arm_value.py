@@ -109,13 +109,18 @@ def _gather(t: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
 
 
 class ArmConstraints:
-    """Evaluates g(x), q* and grad g(x) for one arm in one scene."""
+    """Evaluates g(x), q* and grad g(x) for one arm in one scene.
 
-    def __init__(self, arm: ArmModel, scene: Scene, hand_spheres: bool = True):
+    ik_order: the order of each pose's IK set, whose first num_ik_solutions branches an
+    evaluation keeps (SamplerOptions.ik_order): "solver", the solver's fixed branch order, or
+    "nearest", by joint distance to q_ref."""
+
+    def __init__(self, arm: ArmModel, scene: Scene, hand_spheres: bool = True, ik_order: str = "solver"):
         if arm.spheres is None:
             raise ValueError(f"arm '{arm.name}' was loaded without its sphere model")
         self.arm = arm
         self.scene = scene
+        self.ik_order = ik_order
         self.use_hand_spheres = hand_spheres and arm.hand is not None
         moving = arm.tree.ancestors[arm.spheres.frame].any(dim=-1)
         keep = moving.nonzero().squeeze(-1)
@@ -371,6 +376,8 @@ class ArmConstraints:
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
         sols = arm.ik(x, q_ref.to(dtype), check=False)
+        if self.ik_order == "nearest":
+            sols = sols.nearest_first(q_ref)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
         if branch is not None:
             q = _gather(q, branch)[:, None]

@@ -83,17 +83,19 @@ class ArmAwareSampler:
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
         self.palm_point = palm_point_of(self.arm)
         self._samplers: dict[int, GraspSampler] = {}
-        self._constraints: dict[bool, ArmConstraints] = {}
+        self._constraints: dict[tuple[bool, str], ArmConstraints] = {}
 
     def grasp_sampler(self, steps: int) -> GraspSampler:
         if steps not in self._samplers:
             self._samplers[steps] = GraspSampler(self.model, num_inference_steps=steps)
         return self._samplers[steps]
 
-    def constraints(self, hand_spheres: bool) -> ArmConstraints:
-        if hand_spheres not in self._constraints:
-            self._constraints[hand_spheres] = ArmConstraints(self.arm, self.scene, hand_spheres=hand_spheres)
-        return self._constraints[hand_spheres]
+    def constraints(self, hand_spheres: bool, ik_order: str = "solver") -> ArmConstraints:
+        key = (hand_spheres, ik_order)
+        if key not in self._constraints:
+            self._constraints[key] = ArmConstraints(self.arm, self.scene, hand_spheres=hand_spheres,
+                                                    ik_order=ik_order)
+        return self._constraints[key]
 
     def context(self, cloud_base, q_cur, options: SamplerOptions, num_candidates: int | None = None
                 ) -> SamplingContext:
@@ -106,8 +108,8 @@ class ArmAwareSampler:
             if q.shape[0] != self.arm.dof or not torch.isfinite(q).all():
                 raise ValueError(f"q_cur must hold {self.arm.dof} finite joint values for arm '{self.arm.name}', "
                                  f"got shape {tuple(q.shape)}")
-        ctx = SamplingContext(sampler, self.constraints(options.hand_spheres), cond, options, q, self.palm_point,
-                              num_candidates)
+        constraints = self.constraints(options.hand_spheres, options.ik_order)
+        ctx = SamplingContext(sampler, constraints, cond, options, q, self.palm_point, num_candidates)
         ctx.timer.seconds["encode"] += time.perf_counter() - start
         return ctx
 

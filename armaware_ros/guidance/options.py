@@ -26,12 +26,14 @@ STEP_SCHEDULE = ("beta", "constant")
 GUIDANCE_PIVOT = ("wrist", "object")
 RECURRENCE_NOISE = ("fresh", "predicted")
 START_NOISE_POOL = ("candidate", "shared")
+IK_ORDER = ("solver", "nearest")
 
 
 @dataclass(frozen=True)
 class SamplerOptions:
     num_inference_steps: int = 10
     num_ik_solutions: int | None = None
+    ik_order: str = "solver"
     gradient_at: str = "x0"
     nullspace_projection: bool = False
     gradient_clip: float | None = 1.0
@@ -95,6 +97,7 @@ class SamplerOptions:
 
         need(self.num_inference_steps >= 1, "num_inference_steps", "must be >= 1")
         need(self.num_ik_solutions is None or self.num_ik_solutions >= 1, "num_ik_solutions", "must be >= 1 or null")
+        need(self.ik_order in IK_ORDER, "ik_order", f"must be one of {IK_ORDER}")
         need(self.gradient_at in GRADIENT_AT, "gradient_at", f"must be one of {GRADIENT_AT}")
         need(self.gradient_clip is None or self.gradient_clip > 0, "gradient_clip", "must be > 0 or null")
         need(self.guidance_space in GUIDANCE_SPACE, "guidance_space", f"must be one of {GUIDANCE_SPACE}")

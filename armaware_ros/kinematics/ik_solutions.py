@@ -27,6 +27,16 @@ class IkSolutions:
     def valid(self) -> torch.Tensor:
         return self.exact & self.within_limits
 
+    def nearest_first(self, q_ref: torch.Tensor) -> IkSolutions:
+        """The set reordered per pose by squared joint distance to q_ref ((B, n) or (n,)), nearest
+        first: the order of an IK that returns its solutions by distance to its seed, in which a
+        branch's index changes with the pose (the paper's "varying order", its IK-count ablation)."""
+        q = self.q
+        dist = ((q - q_ref.to(q).expand(q.shape[0], q.shape[-1])[:, None]) ** 2).sum(-1)
+        order = dist.argsort(dim=1, stable=True)
+        return IkSolutions(q.gather(1, order[..., None].expand_as(q)), self.exact.gather(1, order),
+                           self.within_limits.gather(1, order))
+
 
 def wrap_to_pi(q: torch.Tensor) -> torch.Tensor:
     """Angles to [-pi, pi)."""
