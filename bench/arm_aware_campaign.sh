@@ -57,6 +57,16 @@ if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   bench --arm ur5 --scene s1 --objects 40 --tag ablation --out docs/results/ablation_ur5_s1.json \
     --methods "guided,guided[nullspace_projection=true],guided[gradient_at=xt],guided[hand_spheres=false]"
   $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
+  # The paper's reading of its IK-2 collapse (a varying order of the solutions): the branches nearest
+  # q_cur kept instead of the solver's first ones, with the defaults and with Algorithm 1 alone (no start
+  # noise choice, no steps after the fit).
+  PLAIN="start_noise_choices=1,guidance_after_fit=0,reach_steps_after_fit=0"
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed ik_order=nearest \
+    --suffix nearest "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed "$PLAIN" \
+    --suffix plain "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 \
+    --fixed "$PLAIN,ik_order=nearest" --suffix plain_nearest "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param kappa --values 20,50,100,500 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,0.25,1,10,100 --objects 20 --no-rs "${X[@]}"

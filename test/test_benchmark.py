@@ -152,3 +152,12 @@ def test_the_machine_is_described_by_what_decides_its_rounding():
     assert d["vector_isa"] == torch.backends.cpu.get_cpu_capability() and d["mujoco"]
     assert machine_tag(d) == f"{d['cpu']}, {d['vector_isa']}, {d['cores']} cores"
     assert machine_tag({"cpu": "X", "vector_isa": "AVX512", "cores": 16}) == "X, AVX512, 16 cores"
+
+
+def test_a_sweeps_report_section_shows_its_own_plot_and_not_a_suffixed_sweeps():
+    from armaware_ros.evaluation.report import RESULTS, sweep_section
+
+    plain = "\n".join(sweep_section(RESULTS / "sweep_ur5_s1_num_ik_solutions.json"))
+    assert "images/sweep_ur5_s1_num_ik_solutions.png" in plain and "_nearest.png" not in plain
+    heat = "\n".join(sweep_section(RESULTS / "sweep_ur5_s1_lambda_c_init_eta_lambda.json"))
+    assert all(f"eta_lambda_{m}.png" in heat for m in ("FR", "OSR", "GSR"))

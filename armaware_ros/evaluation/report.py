@@ -19,6 +19,7 @@ from armaware_ros.evaluation.machine import machine_tag, machines_text
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DOCS = REPO_ROOT / "docs"
 RESULTS = DOCS / "results"
+HEATMAP_METRICS = ("FR", "OSR", "GSR")  # sweep.py's heat maps, one PNG each
 
 
 def _fmt(x, digits=1):
@@ -69,7 +70,8 @@ def sweep_section(path: Path) -> list[str]:
         lines.append("| RS | " + " | " * (len(keys) - 1) + " | ".join(
             _fmt(rs.get(m), 4 if m == "AJP" else 1) for m in ("CFR", "RFR", "FR", "GSR", "SR", "OSR", "AJP")) + " |")
     for img in sorted((DOCS / "images").glob(f"{path.stem}*.png")):
-        lines += ["", f"![{img.stem}](images/{img.name})"]
+        if img.stem == path.stem or img.stem[len(path.stem) + 1:] in HEATMAP_METRICS:  # not a suffixed sweep's
+            lines += ["", f"![{img.stem}](images/{img.name})"]
     return lines + [""]
 
 

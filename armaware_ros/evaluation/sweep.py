@@ -6,7 +6,7 @@
 
 A sweep is one benchmark run whose methods are `guided[<param>=<value>]` (plus `rs` as the
 reference), so objects, placements and initial noise are the same for every value. Writes
-docs/results/sweep_<arm>_<scene>_<param>[_<param2>].json ({"command", "param", "values",
+docs/results/sweep_<arm>_<scene>_<param>[_<param2>][_<suffix>].json ({"command", "param", "values",
 "rows": [{param: value, CFR..AJP}], "rs": {...}}) and a PNG in docs/images/.
 """
 
@@ -17,6 +17,7 @@ import json
 import os
 import shlex
 import sys
+import textwrap
 
 import numpy as np
 
@@ -37,6 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--param2", default=None)
     p.add_argument("--values2", default=None)
     p.add_argument("--fixed", default="", help="extra overrides for every guided run, e.g. use_reach=false")
+    p.add_argument("--suffix", default="", help="appended to the output's name, for a sweep with --fixed beside "
+                   "the plain one, e.g. nearest -> sweep_ur5_s1_num_ik_solutions_nearest.json")
     p.add_argument("--objects", type=int, default=20)
     p.add_argument("--grasps-per-object", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
@@ -55,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
             keys.append((v, w))
     if not args.no_rs:
         specs.append("rs")
-    name = f"{args.param}" + (f"_{args.param2}" if args.param2 else "")
+    name = f"{args.param}" + (f"_{args.param2}" if args.param2 else "") + (f"_{args.suffix}" if args.suffix else "")
     bench = benchmark.load_bench_scene_name(args.scene)
     stem = f"sweep_{args.arm}_{bench}_{name}"
     out = benchmark.RESULTS_DIR / f"{stem}.json"
@@ -79,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(sweep, indent=2) + "\n")
     images = benchmark.IMAGES_DIR
     title = f"{args.arm} {report['scene']}, {report['objects']} objects ({report['model']})"
+    if args.fixed:
+        title += "\n" + "\n".join(textwrap.wrap(f"with {args.fixed.replace(',', ', ')}", 60))
     if args.param2:
         for metric in ("FR", "OSR", "GSR"):
             grid = np.array([[next(r[metric] for r in rows if r[args.param] == v and r[args.param2] == w) or 0.0
