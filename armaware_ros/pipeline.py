@@ -107,9 +107,8 @@ class GraspPipeline:
         one; returns the indices replaced."""
         idx = np.flatnonzero(rows)
         x = torch.as_tensor(res.wrist_poses[idx], dtype=torch.float64)
-        sols = self.arm.ik(x, q_ref=torch.as_tensor(q_ref, dtype=torch.float64))
-        if sampler.options.ik_order == "nearest":
-            sols = sols.nearest_first(torch.as_tensor(q_ref, dtype=torch.float64))
+        reference = torch.as_tensor(q_ref, dtype=torch.float64)
+        sols = self.arm.ik(x, q_ref=reference).in_order(sampler.options.ik_order, reference)
         keep = sampler.options.num_ik_solutions  # the branches the sampler chose from
         q = sols.q[:, :keep].to(torch.float64)  # (N, K, n)
         exact, within_limits = sols.exact[:, :keep], sols.within_limits[:, :keep]

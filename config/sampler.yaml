@@ -6,7 +6,9 @@ num_ik_solutions: null         # IK branches used (null: all the arm's solver re
 ik_order: solver               # which branches num_ik_solutions keeps: solver = the solver's fixed order (a UR5
                                #   branch keeps its index as the pose moves); nearest = the branches nearest
                                #   q_cur (else home) in joints, as an IK that sorts its solutions by distance to
-                               #   its seed, so the kept set changes with the pose (the paper's "varying order")
+                               #   its seed, so the kept set changes with the pose (the paper's "varying order");
+                               #   valid_first = the exact, in-limit branches first, in the solver's order, as an IK
+                               #   that returns its valid solutions only (docs/results.md, "Thirty-third session")
 gradient_at: x0                # x0: grad g at the predicted clean pose x0_hat (paper default) | xt: at the noisy x_t
 nullspace_projection: false    # project grad g onto the null space of "keep the palm centre fixed"
 # How grad g becomes a step (issue 6). "vector": the paper's update read literally,

@@ -415,12 +415,30 @@ def test_the_nearest_ik_order_keeps_the_branches_nearest_q_cur(ur5):
     torch.testing.assert_close(all_nearest.f, every.f)
 
 
+def test_the_valid_first_ik_order_keeps_the_first_valid_branches(ur5):
+    """ik_order valid_first: num_ik_solutions keeps the first valid branches (exact, in the limits),
+    which are the solver's first where those are valid and others where they are not."""
+    scene = load_scene("s1_corridor")
+    solver, valid = ArmConstraints(ur5, scene), ArmConstraints(ur5, scene, ik_order="valid_first")
+    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    sols = ur5.ik(x, q_cur)
+    two = valid.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
+    torch.testing.assert_close(two.ik_solutions, sols.valid_first().q[:, :2])
+    first_two = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
+    same = sols.valid[:, :2].all(dim=1)
+    assert same.any() and not same.all()
+    torch.testing.assert_close(two.ik_solutions[same], first_two.ik_solutions[same])
+    assert not torch.allclose(two.ik_solutions[~same], first_two.ik_solutions[~same])
+
+
 def test_the_sampler_takes_the_ik_order_option(corridor_sampler):
     cloud = box_cloud((0.59, 0.0, 0.25))
     first = corridor_sampler.sample(cloud, num_candidates=16, seed=2, options={"num_ik_solutions": 2})
-    near = corridor_sampler.sample(cloud, num_candidates=16, seed=2,
-                                   options={"num_ik_solutions": 2, "ik_order": "nearest"})
-    assert not np.allclose(first.pose_vectors, near.pose_vectors)
+    other = corridor_sampler.sample(cloud, num_candidates=16, seed=2,
+                                    options={"num_ik_solutions": 2, "ik_order": "nearest"})
+    assert not np.allclose(first.pose_vectors, other.pose_vectors)
     with pytest.raises(ValueError, match="ik_order"):
         load_sampler_options(ik_order="random")
 

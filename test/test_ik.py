@@ -95,6 +95,22 @@ def test_nearest_first_orders_each_poses_branches_by_joint_distance(ur5):
     assert torch.equal(near.q, sol.q.gather(1, order[..., None].expand(-1, -1, 6)))
 
 
+def test_valid_first_puts_each_poses_valid_branches_first_in_the_solvers_order(ur5):
+    q = random_q(ur5, 100)
+    x = ur5.wrist_pose(q)
+    x[:5, 0, 3] += 3.0
+    sol = ur5.ik(x)
+    first = sol.in_order("valid_first", ur5.home)
+    mixed = sol.valid.any(dim=1) & ~sol.valid.all(dim=1)
+    assert (~sol.valid[:5]).all() and mixed.any()
+    for b in range(100):
+        idx = torch.cat([torch.nonzero(sol.valid[b]).flatten(), torch.nonzero(~sol.valid[b]).flatten()])
+        assert torch.equal(first.q[b], sol.q[b, idx]) and torch.equal(first.valid[b], sol.valid[b, idx])
+    assert sol.in_order("solver", ur5.home) is sol
+    with pytest.raises(ValueError, match="unknown IK order"):
+        sol.in_order("random", ur5.home)
+
+
 def test_ur5_unreachable_poses_give_finite_flagged_nearest_configurations(ur5):
     x = ur5.wrist_pose(ur5.home.expand(4, 6))
     x[:, 0, 3] += torch.tensor([2.0, 5.0, -3.0, 1.5], dtype=torch.float64)

@@ -113,7 +113,7 @@ class ArmConstraints:
 
     ik_order: the order of each pose's IK set, whose first num_ik_solutions branches an
     evaluation keeps (SamplerOptions.ik_order): "solver", the solver's fixed branch order, or
-    "nearest", by joint distance to q_ref."""
+    "nearest", by joint distance to q_ref, or "valid_first", the valid branches first."""
 
     def __init__(self, arm: ArmModel, scene: Scene, hand_spheres: bool = True, ik_order: str = "solver"):
         if arm.spheres is None:
@@ -375,9 +375,7 @@ class ArmConstraints:
         lam_c = weights.lambda_c.to(dtype).expand(B)
         if q_ref is None:
             q_ref = q_cur if q_cur is not None else arm.home
-        sols = arm.ik(x, q_ref.to(dtype), check=False)
-        if self.ik_order == "nearest":
-            sols = sols.nearest_first(q_ref)
+        sols = arm.ik(x, q_ref.to(dtype), check=False).in_order(self.ik_order, q_ref)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
         if branch is not None:
             q = _gather(q, branch)[:, None]

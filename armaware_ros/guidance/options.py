@@ -26,7 +26,7 @@ STEP_SCHEDULE = ("beta", "constant")
 GUIDANCE_PIVOT = ("wrist", "object")
 RECURRENCE_NOISE = ("fresh", "predicted")
 START_NOISE_POOL = ("candidate", "shared")
-IK_ORDER = ("solver", "nearest")
+IK_ORDER = ("solver", "nearest", "valid_first")
 
 
 @dataclass(frozen=True)

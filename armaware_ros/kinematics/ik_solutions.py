@@ -27,14 +27,34 @@ class IkSolutions:
     def valid(self) -> torch.Tensor:
         return self.exact & self.within_limits
 
+    def in_order(self, order: str, q_ref: torch.Tensor) -> IkSolutions:
+        """The set in the order that SamplerOptions.ik_order names: "solver" (as returned),
+        "nearest" (nearest_first) or "valid_first"."""
+        if order == "solver":
+            return self
+        if order == "nearest":
+            return self.nearest_first(q_ref)
+        if order == "valid_first":
+            return self.valid_first()
+        raise ValueError(f"unknown IK order '{order}' (known: solver, nearest, valid_first)")
+
     def nearest_first(self, q_ref: torch.Tensor) -> IkSolutions:
         """The set reordered per pose by squared joint distance to q_ref ((B, n) or (n,)), nearest
         first: the order of an IK that returns its solutions by distance to its seed, in which a
         branch's index changes with the pose (the paper's "varying order", its IK-count ablation)."""
         q = self.q
         dist = ((q - q_ref.to(q).expand(q.shape[0], q.shape[-1])[:, None]) ** 2).sum(-1)
-        order = dist.argsort(dim=1, stable=True)
-        return IkSolutions(q.gather(1, order[..., None].expand_as(q)), self.exact.gather(1, order),
+        return self.reordered(dist.argsort(dim=1, stable=True))
+
+    def valid_first(self) -> IkSolutions:
+        """The set reordered per pose with the valid branches (exact, inside the limits) first, each
+        group in the solver's order: the order of an IK that returns its valid solutions only, in
+        which the first K change as branches leave or enter the valid set."""
+        return self.reordered((~self.valid).to(torch.int64).argsort(dim=1, stable=True))
+
+    def reordered(self, order: torch.Tensor) -> IkSolutions:
+        """The branches of each pose in the order `order` (B, K), indices into this set."""
+        return IkSolutions(self.q.gather(1, order[..., None].expand_as(self.q)), self.exact.gather(1, order),
                            self.within_limits.gather(1, order))
 
 
