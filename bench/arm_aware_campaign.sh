@@ -67,6 +67,15 @@ if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
     --suffix plain "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 \
     --fixed "$PLAIN,ik_order=nearest" --suffix plain_nearest "${X[@]}"
+  # ... and the valid branches first, as an IK that returns only its valid solutions
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed ik_order=valid_first \
+    --suffix valid_first "${X[@]}"
+  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 \
+    --fixed "$PLAIN,ik_order=valid_first" --suffix plain_valid_first "${X[@]}"
+  # ... and a numeric IK (config/arms/ur5_dls.yaml: DLS from 8 seeds, of which K are kept)
+  $PY.sweep --arm ur5_dls --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
+  $PY.sweep --arm ur5_dls --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed "$PLAIN" \
+    --suffix plain "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param kappa --values 20,50,100,500 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,0.25,1,10,100 --objects 20 --no-rs "${X[@]}"

@@ -62,6 +62,7 @@ def test_cached_results_made_with_other_options_are_computed_again(tmp_path, cap
     no_gsr = method_stamps("ur5", methods, "synthetic", 3, False)
     assert a["guided"] != a["rs"] != no_gsr["rs"]
     assert a["guided"] != method_stamps("panda", methods, "synthetic", 3, True)["guided"]  # the arms: entry
+    assert a["guided"] != method_stamps("ur5_dls", methods, "synthetic", 3, True)["guided"]  # the arm's IK
     work = tmp_path / "work"
     args = ["--arm", "ur5", "--scene", "s2", "--objects", "2", "--grasps-per-object", "3", "--synthetic-model",
             "--work", str(work), "--no-plot", "--no-gsr", "--methods", "rs", "--out", str(tmp_path / "rs.json")]

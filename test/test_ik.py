@@ -218,3 +218,22 @@ def test_dls_ik_warm_start_converges_in_a_few_iterations(tmp_path):
     kept = first.exact & warm.exact
     assert kept.sum() >= 0.75 * first.exact.sum()  # measured 84-90 % after 6 warm iterations
     assert pose_error(arm, warm, x2)[warm.exact].max() < 1e-6
+
+
+def test_an_arm_config_that_extends_another_replaces_only_its_own_entries(tmp_path):
+    """config/arms/ur5_dls.yaml: the UR5 of ur5.yaml with the DLS IK from 8 seeds, whose first K
+    solutions are those of a solver of K seeds (the IK-count ablation's numeric variant)."""
+    from armaware_ros.kinematics.config_paths import load_config_mapping
+
+    ur5, dls = load_arm("ur5"), load_arm("ur5_dls")
+    assert dls.name == "ur5" and dls.ik_solver.num_solutions == 8
+    assert type(dls.ik_solver).__name__ == "DampedLeastSquaresIk"
+    assert dls.sphere_file == ur5.sphere_file and torch.equal(dls.home, ur5.home)
+    (tmp_path / "two.yaml").write_text("extends: ur5_dls\nik:\n  solver: dls\n  num_solutions: 2\n")
+    two = load_arm(tmp_path / "two.yaml", with_spheres=False)
+    x = ur5.wrist_pose(ur5.home + 0.3 * torch.randn(30, 6, dtype=torch.float64))
+    eight, pair = dls.ik(x, q_ref=ur5.home), two.ik(x, q_ref=ur5.home)
+    assert torch.equal(eight.q[:, :2], pair.q) and torch.equal(eight.exact[:, :2], pair.exact)
+    (tmp_path / "loop.yaml").write_text("extends: 7\n")
+    with pytest.raises(ValueError, match="'extends' must name another arms config"):
+        load_config_mapping("arms", tmp_path / "loop.yaml", "arm config")

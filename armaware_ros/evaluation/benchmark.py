@@ -81,22 +81,31 @@ def parse_method_spec(spec: str) -> tuple[str, str, dict]:
     return spec, method, overrides
 
 
+def _arm_config(arm: str) -> dict:
+    """The arm's config mapping (config/arms/<arm>.yaml or a path, `extends` resolved)."""
+    from armaware_ros.kinematics.config_paths import load_config_mapping
+
+    return load_config_mapping("arms", arm, "arm config")[1]
+
+
 def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, grasps: int, gsr: bool) -> dict:
     """label -> a digest of what a method's per-object results depend on besides the object: the
-    sampler options it resolves to for the arm (config/sampler.yaml with its arms: entry, then the
-    spec's overrides), the weights' bytes, the grasps per object and whether GSR is judged. A cached
-    result whose stamp differs (the defaults changed, other weights) is computed again instead of
-    being reported under the same label."""
+    arm's config (its IK solver among them), the sampler options it resolves to for the arm
+    (config/sampler.yaml with the arms: entry of the arm's name, then the spec's overrides), the
+    weights' bytes, the grasps per object and whether GSR is judged. A cached result whose stamp
+    differs (the defaults changed, other weights) is computed again instead of being reported under
+    the same label."""
     import hashlib
     from dataclasses import asdict
 
     from armaware_ros.guidance.options import load_sampler_options
 
     weights = "synthetic" if model == "synthetic" else hashlib.sha1(Path(model).read_bytes()).hexdigest()
+    arm_config = _arm_config(arm)
     stamps = {}
     for label, method, overrides in methods:
-        what = {"method": method, "options": asdict(load_sampler_options(arm=arm, **overrides)),
-                "weights": weights, "grasps": grasps, "gsr": gsr}
+        what = {"method": method, "options": asdict(load_sampler_options(arm=arm_config["name"], **overrides)),
+                "arm": arm_config, "weights": weights, "grasps": grasps, "gsr": gsr}
         stamps[label] = hashlib.sha1(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
     return stamps
 
@@ -464,7 +473,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             _run_local(tasks, args.workers, on_result)
     results.sort(key=lambda r: r["meta"]["index"])
-    joint = bench.reference_configuration(args.arm) is not None
+    joint = bench.reference_configuration(_arm_config(args.arm)["name"]) is not None
     report = {
         "command": command,
         "arm": args.arm,

@@ -37,12 +37,30 @@ def find_config(kind: str, name_or_path: str | Path) -> Path:
 
 
 def load_config_mapping(kind: str, name_or_path: str | Path, what: str) -> tuple[Path, dict]:
-    """Find a config (see find_config) and read it as a YAML mapping; `what` names it in errors."""
+    """Find a config (see find_config) and read it as a YAML mapping; `what` names it in errors.
+
+    `extends: <name>` takes the named config of the same kind (config/<kind>/<name>.yaml) and
+    replaces its top-level entries by this file's: `extends: ur5` with an `ik:` entry is the UR5
+    with another IK solver. Relative paths (sphere files) resolve against the returned path, this
+    file's: keep an extending file beside its base in config/<kind>/."""
     path = find_config(kind, name_or_path)
+    data = _read_mapping(path, what)
+    seen = [path]
+    while "extends" in data:
+        base = data.pop("extends")
+        base_path = find_config(kind, str(base)) if isinstance(base, str) and base else None
+        if base_path is None or base_path in seen:
+            raise ValueError(f"{what} {seen[-1]}: 'extends' must name another {kind} config, got {base!r}")
+        seen.append(base_path)
+        data = {**_read_mapping(base_path, what), **data}
+    return path, data
+
+
+def _read_mapping(path: Path, what: str) -> dict:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ValueError(f"{what} {path} is not valid YAML: {exc}") from exc
     if not isinstance(data, dict):
         raise ValueError(f"{what} {path}: expected a mapping at the top level")
-    return path, data
+    return data

@@ -157,10 +157,9 @@ def write_sphere_yaml(path: Path, urdf_spec: str, fit: dict, coverage: float, bu
 
 
 def _fit_arm(name: str, coverage: float, bulge_arm: float, bulge_hand: float, samples: int, seed: int) -> dict:
-    from armaware_ros.kinematics.config_paths import find_config
+    from armaware_ros.kinematics.config_paths import load_config_mapping
 
-    config_file = find_config("arms", name)
-    config = yaml.safe_load(config_file.read_text())
+    config_file, config = load_config_mapping("arms", name, "arm config")
     urdf = load_urdf(config["urdf"])
     fit = fit_urdf(urdf, chain_links(urdf, config["base_link"], config["flange_link"]), coverage, bulge_arm,
                    samples, seed)
