@@ -454,8 +454,9 @@ def main(argv: list[str] | None = None) -> int:
                       "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path),
                       "previous": previous})
     for label, n in stale.items():
-        print(f"{label}: {n} cached per-object results in {work} have no stamp or another one (other sampler "
-              f"options, weights, grasps per object or GSR): computed again", file=sys.stderr, flush=True)
+        print(f"{label}: {n} cached per-object results in {work} have no stamp or another one (another arm "
+              f"config, other sampler options, weights, grasps per object or GSR): computed again",
+              file=sys.stderr, flush=True)
     progress = Progress(len(entries), len(results))
 
     def on_result(task, result):

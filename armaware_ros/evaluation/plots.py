@@ -94,15 +94,18 @@ def plot_loss_curves(curves: dict[str, dict], path: str | Path, title: str = "",
 
 
 def plot_sweep(rows: list[dict], parameter: str, path: str | Path, metrics=("FR", "GSR", "SR", "OSR"),
-               title: str = "") -> Path:
-    """Metrics against one swept parameter: rows = [{parameter: value, metric: pct, ...}]."""
+               title: str = "", reference: dict | None = None) -> Path:
+    """Metrics against one swept parameter: rows = [{parameter: value, metric: pct, ...}];
+    reference (RS's metrics of the same run), where given: its FR as a dashed line in FR's colour."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     rows = sorted(rows, key=lambda r: r[parameter])
     xs = [r[parameter] for r in rows]
     fig, ax = plt.subplots(figsize=(4.2, 3.0))
     for m in metrics:
-        ax.plot(xs, [r.get(m) if r.get(m) is not None else np.nan for r in rows], marker="o", label=m)
+        line, = ax.plot(xs, [r.get(m) if r.get(m) is not None else np.nan for r in rows], marker="o", label=m)
+        if m == "FR" and reference and reference.get("FR") is not None:
+            ax.axhline(reference["FR"], color=line.get_color(), linestyle="--", linewidth=1, label="FR of RS")
     ax.set_xlabel(parameter)
     ax.set_ylabel("%")
     if all(isinstance(x, (int, float)) and x > 0 for x in xs) and max(xs) / max(min(xs), 1e-12) > 20:

@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
             plot_heatmap(grid, values, grid2, args.param, args.param2, images / f"{stem}_{metric}.png",
                          f"{metric}: {title}")
     else:
-        plot_sweep(rows, args.param, images / f"{stem}.png", title=title)
+        plot_sweep(rows, args.param, images / f"{stem}.png", title=title, reference=report["methods"].get("rs"))
     print(json.dumps(rows, indent=1))
     return 0
 
