@@ -112,8 +112,8 @@ class ArmConstraints:
     """Evaluates g(x), q* and grad g(x) for one arm in one scene.
 
     ik_order: the order of each pose's IK set, whose first num_ik_solutions branches an
-    evaluation keeps (SamplerOptions.ik_order): "solver", the solver's fixed branch order, or
-    "nearest", by joint distance to q_ref, or "valid_first", the valid branches first."""
+    evaluation keeps (SamplerOptions.ik_order): "solver" (the solver's fixed branch order),
+    "nearest" (by joint distance to q_ref) or "valid_first" (the valid branches first)."""
 
     def __init__(self, arm: ArmModel, scene: Scene, hand_spheres: bool = True, ik_order: str = "solver"):
         if arm.spheres is None:

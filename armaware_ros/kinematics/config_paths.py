@@ -45,13 +45,13 @@ def load_config_mapping(kind: str, name_or_path: str | Path, what: str) -> tuple
     file's: keep an extending file beside its base in config/<kind>/."""
     path = find_config(kind, name_or_path)
     data = _read_mapping(path, what)
-    seen = [path]
+    seen = [path.resolve()]
     while "extends" in data:
         base = data.pop("extends")
         base_path = find_config(kind, str(base)) if isinstance(base, str) and base else None
-        if base_path is None or base_path in seen:
+        if base_path is None or base_path.resolve() in seen:
             raise ValueError(f"{what} {seen[-1]}: 'extends' must name another {kind} config, got {base!r}")
-        seen.append(base_path)
+        seen.append(base_path.resolve())
         data = {**_read_mapping(base_path, what), **data}
     return path, data
 
