@@ -56,26 +56,21 @@ if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   X=(--extra --dataset data/benchmark_objects --workers "${WORKERS:-2}" "${W[@]}")
   bench --arm ur5 --scene s1 --objects 40 --tag ablation --out docs/results/ablation_ur5_s1.json \
     --methods "guided,guided[nullspace_projection=true],guided[gradient_at=xt],guided[hand_spheres=false]"
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
+  IK=(--scene s1 --param num_ik_solutions --values 2,4,8 --objects 40)
+  $PY.sweep --arm ur5 "${IK[@]}" "${X[@]}"
   # The paper's reading of its IK-2 collapse (a varying order of the solutions): the branches nearest
   # q_cur kept instead of the solver's first ones, with the defaults and with Algorithm 1 alone (no start
   # noise choice, no steps after the fit).
   PLAIN="start_noise_choices=1,guidance_after_fit=0,reach_steps_after_fit=0"
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed ik_order=nearest \
-    --suffix nearest "${X[@]}"
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed "$PLAIN" \
-    --suffix plain "${X[@]}"
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 \
-    --fixed "$PLAIN,ik_order=nearest" --suffix plain_nearest "${X[@]}"
+  $PY.sweep --arm ur5 "${IK[@]}" --fixed ik_order=nearest --suffix nearest "${X[@]}"
+  $PY.sweep --arm ur5 "${IK[@]}" --fixed "$PLAIN" --suffix plain "${X[@]}"
+  $PY.sweep --arm ur5 "${IK[@]}" --fixed "$PLAIN,ik_order=nearest" --suffix plain_nearest "${X[@]}"
   # ... and the valid branches first, as an IK that returns only its valid solutions
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed ik_order=valid_first \
-    --suffix valid_first "${X[@]}"
-  $PY.sweep --arm ur5 --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 \
-    --fixed "$PLAIN,ik_order=valid_first" --suffix plain_valid_first "${X[@]}"
+  $PY.sweep --arm ur5 "${IK[@]}" --fixed ik_order=valid_first --suffix valid_first "${X[@]}"
+  $PY.sweep --arm ur5 "${IK[@]}" --fixed "$PLAIN,ik_order=valid_first" --suffix plain_valid_first "${X[@]}"
   # ... and a numeric IK (config/arms/ur5_dls.yaml: DLS from 8 seeds, of which K are kept)
-  $PY.sweep --arm ur5_dls --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 "${X[@]}"
-  $PY.sweep --arm ur5_dls --scene s1 --param num_ik_solutions --values 2,4,8 --objects 40 --fixed "$PLAIN" \
-    --suffix plain "${X[@]}"
+  $PY.sweep --arm ur5_dls "${IK[@]}" "${X[@]}"
+  $PY.sweep --arm ur5_dls "${IK[@]}" --fixed "$PLAIN" --suffix plain "${X[@]}"
   $PY.sweep --arm ur5 --scene s1 --param kappa --values 20,50,100,500 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene b --param alpha --values 0.1,0.3,0.5,0.7,0.9 --objects 20 --no-rs "${X[@]}"
   $PY.sweep --arm ur5 --scene r --param lambda_s --values 0.1,0.25,1,10,100 --objects 20 --no-rs "${X[@]}"

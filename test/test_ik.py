@@ -234,6 +234,6 @@ def test_an_arm_config_that_extends_another_replaces_only_its_own_entries(tmp_pa
     x = ur5.wrist_pose(ur5.home + 0.3 * torch.randn(30, 6, dtype=torch.float64))
     eight, pair = dls.ik(x, q_ref=ur5.home), two.ik(x, q_ref=ur5.home)
     assert torch.equal(eight.q[:, :2], pair.q) and torch.equal(eight.exact[:, :2], pair.exact)
-    (tmp_path / "loop.yaml").write_text("extends: 7\n")
+    (tmp_path / "not_a_name.yaml").write_text("extends: 7\n")
     with pytest.raises(ValueError, match="'extends' must name another arms config"):
-        load_config_mapping("arms", tmp_path / "loop.yaml", "arm config")
+        load_config_mapping("arms", tmp_path / "not_a_name.yaml", "arm config")

@@ -19,7 +19,7 @@ from armaware_ros.evaluation.machine import machine_tag, machines_text
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DOCS = REPO_ROOT / "docs"
 RESULTS = DOCS / "results"
-HEATMAP_METRICS = ("FR", "OSR", "GSR")  # sweep.py's heat maps, one PNG each
+HEATMAP_METRICS = ("FR", "OSR", "GSR")  # the metrics of sweep.py's heat maps, one PNG each
 
 
 def _fmt(x, digits=1):

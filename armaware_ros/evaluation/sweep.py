@@ -23,6 +23,7 @@ import numpy as np
 
 from armaware_ros.evaluation import benchmark
 from armaware_ros.evaluation.plots import plot_heatmap, plot_sweep
+from armaware_ros.evaluation.report import HEATMAP_METRICS
 
 
 def _values(text: str) -> list:
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.fixed:
         title += "\n" + "\n".join(textwrap.wrap(f"with {args.fixed.replace(',', ', ')}", 60))
     if args.param2:
-        for metric in ("FR", "OSR", "GSR"):
+        for metric in HEATMAP_METRICS:
             grid = np.array([[next(r[metric] for r in rows if r[args.param] == v and r[args.param2] == w) or 0.0
                               for w in grid2] for v in values], dtype=float)
             plot_heatmap(grid, values, grid2, args.param, args.param2, images / f"{stem}_{metric}.png",
