@@ -7,6 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def ranked_order(feasible: np.ndarray, scores: np.ndarray, n: int) -> np.ndarray:
+    """Indices of the n candidates grasp_server returns, best first: the feasible ones first, each
+    group by the evaluator's success probability, highest first (ties keep the sampling order)."""
+    return np.lexsort((-np.asarray(scores, dtype=float), ~np.asarray(feasible, dtype=bool)))[:n]
+
+
 @dataclass
 class RankedGrasps:
     """B grasps, best first. Poses are in the arm's base frame."""

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from armaware_ros.grasp_request import COLLISION_CHECKS, GraspRequest
-from armaware_ros.grasp_result import RankedGrasps
+from armaware_ros.grasp_result import RankedGrasps, ranked_order
 from armaware_ros.guidance.arm_value import rotation_log
 from armaware_ros.guidance.guided_sampler import ArmAwareSampler
 from armaware_ros.guidance.options import SamplerOptions, load_sampler_options
@@ -166,7 +166,7 @@ class GraspPipeline:
         # the colliding candidates kept their q* (a replaced branch is clear), so the first pass holds
         colliding = res.reach_feasible & ~scene_clear
         counts = check.pair_counts([penetrations[i] for i in np.flatnonzero(colliding)]) if meshes else None
-        order = np.lexsort((-res.scores, ~feasible))[: request.num_grasps]
+        order = ranked_order(feasible, res.scores, request.num_grasps)
         q_star = res.arm_joints[order]
         joint_distance = 0.5 * np.sum((q_star - q_ref[None, :]) ** 2, axis=1)
         links = self.arm.fk(torch.as_tensor(q_star, dtype=torch.float64)).p.numpy()

@@ -6,7 +6,8 @@
 #   80: they do not depend on the guidance options), guided (the guided variants, added to the
 #   same per-object files), fit_rule (guided and RS with fit_keeps_feasibility, added to the main
 #   tables' per-object files), after_fit (guided with guidance_after_fit 0 / 5 / 10 / 20 (the default), the same way),
-#   sweeps, throughput (run it alone: it times), or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
+#   ranked (guided and RS judged on the 10 of 40 candidates grasp_server returns, ranked feasible first
+#   then by the evaluator: what a task planner gets), sweeps, throughput (run it alone: it times), or all (default). WEIGHTS (env): grasp-model weights (default models/grasp_model.pt);
 #   WORKERS (env): processes per benchmark (default 2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -49,6 +50,14 @@ if [[ "$PHASE" == after_fit || "$PHASE" == all ]]; then
   for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --no-plot \
     --methods 'guided[guidance_after_fit=0,reach_steps_after_fit=0],rs,guided[guidance_after_fit=5],guided[guidance_after_fit=10],guided' \
     --out "docs/results/bench_$1_$2_after_fit.json"; done
+fi
+if [[ "$PHASE" == ranked || "$PHASE" == all ]]; then
+  # The service's output: each method samples grasp_server's default 40 candidates with its fit rule
+  # (config/grasp_server.yaml), the 10 it would return are judged. Its own work folders: the main
+  # tables' samples stay as they are.
+  for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --candidates-per-object 40 \
+    --methods 'guided[fit_keeps_feasibility=true],rs[fit_keeps_feasibility=true]' \
+    --tag ranked40 --no-plot --out "docs/results/bench_$1_$2_ranked.json"; done
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   # Ablations and the IK-count sweep on the first 40 objects, the other sweeps (paper Appendix

@@ -162,3 +162,45 @@ def test_a_sweeps_report_section_shows_its_own_plot_and_not_a_suffixed_sweeps():
     assert "images/sweep_ur5_s1_num_ik_solutions.png" in plain and "_nearest.png" not in plain
     heat = "\n".join(sweep_section(RESULTS / "sweep_ur5_s1_lambda_c_init_eta_lambda.json"))
     assert all(f"eta_lambda_{m}.png" in heat for m in ("FR", "OSR", "GSR"))
+
+
+def test_ranked_order_puts_feasible_candidates_first_then_the_higher_scores():
+    from armaware_ros.grasp_result import ranked_order
+
+    feasible = [False, True, True, False, True]
+    scores = [0.9, 0.2, 0.7, 0.8, 0.7]
+    assert ranked_order(feasible, scores, 5).tolist() == [2, 4, 1, 0, 3]  # ties keep the sampling order
+    assert ranked_order(feasible, scores, 2).tolist() == [2, 4]
+
+
+def test_a_run_with_more_candidates_judges_the_grasps_grasp_server_would_return(tmp_path):
+    from armaware_ros.evaluation.benchmark import method_stamps
+
+    out = tmp_path / "bench_ur5_b.json"
+    args = ["--arm", "ur5", "--scene", "b", "--methods", "guided,rs", "--objects", "2", "--grasps-per-object", "2",
+            "--candidates-per-object", "8", "--synthetic-model", "--work", str(tmp_path / "work"), "--out", str(out),
+            "--no-plot"]
+    assert main(args) == 0
+    report = json.loads(out.read_text())
+    assert report["candidates_per_object"] == 8
+    assert all(m["grasps"] == 4 for m in report["methods"].values())
+    assert "the 2 ranked first of 8 candidates" in (tmp_path / "bench_ur5_b.md").read_text()
+    kept_feasible, available = 0, 0
+    for path in sorted((tmp_path / "work").glob("object_*.json")):
+        for label in ("guided", "rs"):
+            m = json.loads(path.read_text())[label]
+            assert m["candidates"] == 8 and len(m["scores"]) == 2
+            feasible = [c and r and not s for c, r, s in zip(m["collision_free"], m["reach_feasible"],
+                                                               m["self_colliding"], strict=True)]
+            assert feasible == sorted(feasible, reverse=True)  # the feasible ones first
+            same = [sc for sc, f in zip(m["scores"], feasible, strict=True) if f == feasible[0]]
+            assert same == sorted(same, reverse=True)
+            kept_feasible += sum(feasible)
+            available += min(2, m["candidates_feasible"])
+    assert kept_feasible == available > 0  # every feasible candidate the ranking could keep, kept
+    methods = [parse_method_spec("guided")]
+    paper = method_stamps("ur5", methods, "synthetic", 2, True)
+    assert method_stamps("ur5", methods, "synthetic", 2, True, 2) == paper  # the paper protocol's stamps stay
+    assert method_stamps("ur5", methods, "synthetic", 2, True, 8) != paper
+    with pytest.raises(SystemExit, match="must be at least"):
+        main([("1" if a == "8" else a) for a in args])

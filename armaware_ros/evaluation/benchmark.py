@@ -12,6 +12,14 @@ verdict, reach verdict, and the execution check on the feasible grasps (GSR).
 A method spec is a method name with optional sampler overrides, e.g.
 `guided[use_reach=false]` (the "w/o reachability" ablation) or `guided[num_ik_solutions=2]`.
 
+With --candidates-per-object M (above --grasps-per-object N) every method samples M candidates per
+object and the N judged are the ones grasp_server would return: feasible first by the MuJoCo
+collision check (the one grasp_server runs, robot_collision) and the IK verdict, then by the
+evaluator's score (grasp_result.ranked_order); a method with fit_keeps_feasibility judges its fit by
+the same meshes, as grasp_server does. The paper's protocol, the default, judges every sample.
+Unlike grasp_server the benchmark does not try another IK branch for a colliding candidate, which
+can only add feasible ones. ms/grasp is then per judged grasp, the ranking's check included.
+
 Outputs: docs/results/bench_<arm>_<scene>.json (`command`, `objects`, `grasps_per_object`,
 `methods` -> {label: {CFR, RFR, FR, GSR, SR, OSR, AJP, ...}}, timings), a markdown table
 beside it (.md), a bar plot in docs/images/, and the per-object results under --work
@@ -33,6 +41,7 @@ import numpy as np
 
 from armaware_ros.allocator import keep_freed_memory
 from armaware_ros.evaluation.machine import machine_tag, machines_text
+from armaware_ros.grasp_result import ranked_order
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 RESULTS_DIR = REPO_ROOT / "docs" / "results"
@@ -88,11 +97,13 @@ def _arm_config(arm: str) -> dict:
     return load_config_mapping("arms", arm, "arm config")[1]
 
 
-def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, grasps: int, gsr: bool) -> dict:
+def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, grasps: int, gsr: bool,
+                  candidates: int | None = None) -> dict:
     """label -> a digest of what a method's per-object results depend on besides the object: the
     arm's config (its IK solver among them), the sampler options it resolves to for the arm
     (config/sampler.yaml with the arms: entry of the arm's name, then the spec's overrides), the
-    weights' bytes, the grasps per object and whether GSR is judged. A cached result whose stamp
+    weights' bytes, the grasps per object (and the candidates they are ranked from, where more) and
+    whether GSR is judged. A cached result whose stamp
     differs (the defaults changed, other weights) is computed again instead of being reported under
     the same label."""
     import hashlib
@@ -106,6 +117,8 @@ def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, gr
     for label, method, overrides in methods:
         what = {"method": method, "options": asdict(load_sampler_options(arm=arm_config["name"], **overrides)),
                 "arm": arm_config, "weights": weights, "grasps": grasps, "gsr": gsr}
+        if candidates is not None and candidates != grasps:
+            what["candidates"] = candidates  # only then: the paper protocol's stamps stay as they were
         stamps[label] = hashlib.sha1(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
     return stamps
 
@@ -234,10 +247,14 @@ def evaluate_object(task: dict) -> dict:
     k, seed = task["index"], task["seed"]
     placement, cloud, sample_seed = object_request(cell.bench, entry, k, seed)
     out = {"meta": {"object": entry.id, "index": k, "placement": placement.tolist()}}
+    grasps = task["grasps"]
+    candidates = task.get("candidates") or grasps
+    # ranked as grasp_server ranks: its fit rule (fit_keeps_feasibility) judges by the meshes too
+    collides = cell.collision.check.collides if candidates > grasps else None
     for label, method, overrides in task["methods"]:
         def run(method=method, overrides=overrides):
-            return sampler.sample(cloud, q_cur=q_cur, num_candidates=task["grasps"], seed=sample_seed,
-                                  method=method, options=overrides or None)
+            return sampler.sample(cloud, q_cur=q_cur, num_candidates=candidates, seed=sample_seed,
+                                  method=method, options=overrides or None, collides=collides)
 
         if label not in cell.warmed:
             # A method's first sampling in a worker compiles its kernels (seconds to minutes): run it
@@ -249,6 +266,13 @@ def evaluate_object(task: dict) -> dict:
         res = run()
         sample_s = time.perf_counter() - start
         cf, self_colliding = cell.collision.verdicts(res.arm_joints, res.hand_joints)
+        ranked = {}
+        if candidates > grasps:
+            sample_s = time.perf_counter() - start  # grasp_server's ranking runs this check on every candidate
+            keep = ranked_order(res.reach_feasible & cf & ~self_colliding, res.scores, grasps)
+            ranked = {"candidates": candidates,
+                      "candidates_feasible": int((res.reach_feasible & cf & ~self_colliding).sum())}
+            res, cf, self_colliding = res.take(keep), cf[keep], self_colliding[keep]
         feasible = cf & res.reach_feasible
         success = np.zeros(len(res), dtype=bool)
         reasons = [""] * len(res)
@@ -270,6 +294,7 @@ def evaluate_object(task: dict) -> dict:
             "sample_s": sample_s,
             "timings": res.timings,
             "machine": machine_tag(),
+            **ranked,
         }
     return out
 
@@ -358,10 +383,20 @@ def _model_metadata(model: str) -> dict:
     return {k: meta.get(k) for k in ("dataset_version", "steps", "train_objects", "train_grasps", "training_command")}
 
 
+def ranked_text(report: dict) -> str:
+    """' (the N ranked first of M candidates, ...)' for a run with more candidates than grasps, else ''."""
+    m = report.get("candidates_per_object")
+    if not m or m == report["grasps_per_object"]:
+        return ""
+    return (f" (the {report['grasps_per_object']} ranked first of {m} candidates, as grasp_server returns them: "
+            f"feasible by the MuJoCo check first, then by the evaluator's score)")
+
+
 def markdown_table(report: dict) -> str:
     lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
              f"`{report['command']}`", "",
-             f"{report['objects']} objects x {report['grasps_per_object']} grasps, model: {report['model']}", "",
+             f"{report['objects']} objects x {report['grasps_per_object']} grasps{ranked_text(report)}, "
+             f"model: {report['model']}", "",
              f"measured on: {machines_text(report.get('machines')) or 'unrecorded'}", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
              "| sphere/MuJoCo disagree | FR self-free | ms/grasp |",
@@ -385,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", default="guided,rs,pd,psr", help="comma-separated method specs")
     p.add_argument("--objects", type=int, default=200)
     p.add_argument("--grasps-per-object", type=int, default=10)
+    p.add_argument("--candidates-per-object", type=int, default=None,
+                   help="sample this many per object and judge the --grasps-per-object that grasp_server "
+                        "would return (default: as many as --grasps-per-object, the paper's protocol)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--weights", default=None, help="grasp-model weights (default: models/grasp_model.pt)")
     p.add_argument("--synthetic-model", action="store_true",
@@ -414,6 +452,10 @@ def main(argv: list[str] | None = None) -> int:
     labels = [m[0] for m in methods]
     if len(set(labels)) != len(labels):
         raise SystemExit(f"duplicate method specs in {labels}")
+    candidates = args.candidates_per_object or args.grasps_per_object
+    if candidates < args.grasps_per_object:
+        raise SystemExit(f"--candidates-per-object ({candidates}) must be at least --grasps-per-object "
+                         f"({args.grasps_per_object})")
     bench = load_bench_scene(args.scene)
     if args.synthetic_model:
         model = "synthetic"
@@ -430,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
     short = bench.name.split("_")[0]
     work = Path(args.work) if args.work else REPO_ROOT / ".cache" / "bench" / f"{args.arm}_{short}_{args.tag}"
     work.mkdir(parents=True, exist_ok=True)
-    stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr)
+    stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr, candidates)
     tasks, results, stale = [], [], {}
     for k, e in enumerate(entries):
         path = work / f"object_{k:04d}.json"
@@ -451,11 +493,12 @@ def main(argv: list[str] | None = None) -> int:
         # a later run can add methods to a finished run.
         tasks.append({"arm": args.arm, "scene": args.scene, "model": model, "threads": args.threads,
                       "methods": missing, "entry": e.to_json(), "index": k, "seed": args.seed,
-                      "grasps": args.grasps_per_object, "gsr": not args.no_gsr, "path": str(path),
+                      "grasps": args.grasps_per_object, "candidates": candidates, "gsr": not args.no_gsr,
+                      "path": str(path),
                       "previous": previous})
     for label, n in stale.items():
         print(f"{label}: {n} cached per-object results in {work} have no stamp or another one (another arm "
-              f"config, other sampler options, weights, grasps per object or GSR): computed again",
+              f"config, other sampler options, weights, grasps or candidates per object, or GSR): computed again",
               file=sys.stderr, flush=True)
     progress = Progress(len(entries), len(results))
 
@@ -481,6 +524,7 @@ def main(argv: list[str] | None = None) -> int:
         "scene": bench.name,
         "objects": len(results),
         "grasps_per_object": args.grasps_per_object,
+        "candidates_per_object": candidates,
         "seed": args.seed,
         "model": model if model == "synthetic" else weights_label(model),
         "model_metadata": _model_metadata(model),

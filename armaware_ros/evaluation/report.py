@@ -14,6 +14,7 @@ import json
 import sys
 from pathlib import Path
 
+from armaware_ros.evaluation.benchmark import ranked_text
 from armaware_ros.evaluation.machine import machine_tag, machines_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -39,7 +40,7 @@ def _machine(description: dict | None) -> str:
 def bench_section(path: Path) -> list[str]:
     r = json.loads(path.read_text())
     lines = [f"### {r['arm']} in {r['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
-             f"{r['objects']} test objects x {r['grasps_per_object']} grasps, model `{r['model']}`, "
+             f"{r['objects']} test objects x {r['grasps_per_object']} grasps{ranked_text(r)}, model `{r['model']}`, "
              f"execution check {'on' if r.get('gsr', True) else 'off'}{_machines(r)}.", "", f"`{r['command']}`", "",
              "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | FR self-free "
              "| ms/grasp |",
