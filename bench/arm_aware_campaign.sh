@@ -58,6 +58,10 @@ if [[ "$PHASE" == ranked || "$PHASE" == all ]]; then
   for p in "${PAIRS[@]}"; do set -- $p; bench --arm "$1" --scene "$2" --candidates-per-object 40 \
     --methods 'guided[fit_keeps_feasibility=true],rs[fit_keeps_feasibility=true]' \
     --tag ranked40 --no-plot --out "docs/results/bench_$1_$2_ranked.json"; done
+  # ... and PD / PSR ranked the same way on the first 80 objects of S1, B and R (paper Tab. V).
+  for s in s1 b r; do bench --arm ur5 --scene "$s" --objects 80 --candidates-per-object 40 --tag ranked40 --no-plot \
+    --methods 'guided[fit_keeps_feasibility=true],rs[fit_keeps_feasibility=true],pd[fit_keeps_feasibility=true],psr[fit_keeps_feasibility=true]' \
+    --out "docs/results/bench_ur5_${s}_pd_psr_ranked.json"; done
 fi
 if [[ "$PHASE" == sweeps || "$PHASE" == all ]]; then
   # Ablations and the IK-count sweep on the first 40 objects, the other sweeps (paper Appendix
