@@ -137,3 +137,34 @@ def plot_heatmap(grid: np.ndarray, rows: list, cols: list, row_name: str, col_na
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_protocols(rows: list[tuple[str, dict, dict]], metric: str, path: str | Path,
+                   target: float | None = None) -> Path:
+    """One group of bars per scene: `metric` of each method in the paper's protocol (every sample
+    judged) and as grasp_server returns them (ranked). rows: (scene label, {method: value} judged
+    on every sample, {method: value} ranked); target: a dashed line at the issue's bar, if any."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    methods = list(rows[0][1])
+    series = [(f"{m}, every sample", 1, m) for m in methods] + [(f"{m}, 10 ranked of 40", 2, m) for m in methods]
+    fig, ax = plt.subplots(figsize=(max(7.0, 1.3 * len(rows)), 3.6))
+    width = 0.8 / len(series)
+    xs = np.arange(len(rows))
+    for i, (label, which, method) in enumerate(series):
+        vals = [r[which][method] for r in rows]
+        bars = ax.bar(xs + (i - (len(series) - 1) / 2) * width, vals, width, label=label,
+                      color=f"C{methods.index(method)}", alpha=0.45 if which == 1 else 1.0)
+        for b, v in zip(bars, vals, strict=True):
+            ax.text(b.get_x() + b.get_width() / 2, v + 1, f"{v:.0f}", ha="center", va="bottom", fontsize=6)
+    if target is not None:
+        ax.axhline(target, color="grey", lw=0.8, ls="--")
+    ax.set_xticks(xs, [r[0] for r in rows], fontsize=8)
+    ax.set_ylim(0, 122)
+    ax.set_ylabel(f"{metric} %")
+    ax.set_title(f"{metric}: the sampler's samples against what grasp_server returns", fontsize=9)
+    ax.legend(fontsize=7, ncol=len(series), loc="upper center")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
