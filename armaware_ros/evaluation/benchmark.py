@@ -269,9 +269,9 @@ def evaluate_object(task: dict) -> dict:
         ranked = {}
         if candidates > grasps:
             sample_s = time.perf_counter() - start  # grasp_server's ranking runs this check on every candidate
-            keep = ranked_order(res.reach_feasible & cf & ~self_colliding, res.scores, grasps)
-            ranked = {"candidates": candidates,
-                      "candidates_feasible": int((res.reach_feasible & cf & ~self_colliding).sum())}
+            servable = res.reach_feasible & cf & ~self_colliding  # grasp_server's feasible
+            keep = ranked_order(servable, res.scores, grasps)
+            ranked = {"candidates": candidates, "candidates_feasible": int(servable.sum())}
             res, cf, self_colliding = res.take(keep), cf[keep], self_colliding[keep]
         feasible = cf & res.reach_feasible
         success = np.zeros(len(res), dtype=bool)
