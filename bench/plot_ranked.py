@@ -27,14 +27,18 @@ def main() -> int:
     if missing:
         raise SystemExit(f"missing in {results}: {', '.join(missing)} "
                          "(bench/arm_aware_campaign.sh 220 guided / ranked)")
+    every = {p: json.loads((results / f"bench_{p[0]}_{p[1]}.json").read_text()) for p in PAIRS}
+    ranked = {p: json.loads((results / f"bench_{p[0]}_{p[1]}_ranked.json").read_text()) for p in PAIRS}
+    protocols = {(r["grasps_per_object"], r["candidates_per_object"]) for r in ranked.values()}
+    if len(protocols) != 1:
+        raise SystemExit(f"the ranked runs judge different numbers of grasps of candidates: {sorted(protocols)}")
+    (grasps, candidates), = protocols
     for metric, target in (("OSR", 90.0), ("SR", None)):  # issue 6's OSR bar; SR has none
-        rows = []
-        for arm, scene in PAIRS:
-            every = json.loads((results / f"bench_{arm}_{scene}.json").read_text())["methods"]
-            ranked = json.loads((results / f"bench_{arm}_{scene}_ranked.json").read_text())["methods"]
-            rows.append((f"{arm} {scene.upper()}", {m: every[m][metric] for m in RANKED},
-                         {m: ranked[label][metric] for m, label in RANKED.items()}))
-        print(plot_protocols(rows, metric, REPO / "docs" / "images" / f"ranked_{metric.lower()}.png", target))
+        rows = [(f"{arm} {scene.upper()}", {m: every[arm, scene]["methods"][m][metric] for m in RANKED},
+                 {m: ranked[arm, scene]["methods"][label][metric] for m, label in RANKED.items()})
+                for arm, scene in PAIRS]
+        print(plot_protocols(rows, metric, REPO / "docs" / "images" / f"ranked_{metric.lower()}.png",
+                             f"{grasps} ranked of {candidates}", target))
     return 0
 
 

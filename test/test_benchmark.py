@@ -211,7 +211,8 @@ def test_the_protocol_plot_draws_every_scene_and_method(tmp_path):
 
     rows = [("ur5 S1", {"guided": 90.0, "rs": 37.3}, {"guided": 93.6, "rs": 72.7}),
             ("panda S4", {"guided": 85.0, "rs": 10.0}, {"guided": 90.0, "rs": 31.4})]
-    path = plot_protocols(rows, "OSR", tmp_path / "osr.png", target=90.0)
+    path = plot_protocols(rows, "OSR", tmp_path / "osr.png", "10 ranked of 40", target=90.0)
     assert path.stat().st_size > 5000
-    with pytest.raises(KeyError):  # a ranked row without a method of the first row names it
-        plot_protocols([rows[0], ("b", {"guided": 1.0, "rs": 2.0}, {"guided": 3.0})], "OSR", tmp_path / "x.png")
+    with pytest.raises(ValueError, match="scene 'b' has methods"):  # a ranked row without a method of the first row
+        plot_protocols([rows[0], ("b", {"guided": 1.0, "rs": 2.0}, {"guided": 3.0})], "OSR", tmp_path / "x.png",
+                       "10 ranked of 40")

@@ -139,15 +139,20 @@ def plot_heatmap(grid: np.ndarray, rows: list, cols: list, row_name: str, col_na
     return path
 
 
-def plot_protocols(rows: list[tuple[str, dict, dict]], metric: str, path: str | Path,
+def plot_protocols(rows: list[tuple[str, dict, dict]], metric: str, path: str | Path, ranked: str,
                    target: float | None = None) -> Path:
     """One group of bars per scene: `metric` of each method in the paper's protocol (every sample
-    judged) and as grasp_server returns them (ranked). rows: (scene label, {method: value} judged
-    on every sample, {method: value} ranked); target: a dashed line at the issue's bar, if any."""
+    judged) and as grasp_server returns them (ranked, e.g. "10 ranked of 40", names those bars).
+    rows: (scene label, {method: value} judged on every sample, {method: value} ranked), the same
+    methods in every row; target: a dashed line at the issue's bar, if any."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     methods = list(rows[0][1])
-    series = [(f"{m}, every sample", 1, m) for m in methods] + [(f"{m}, 10 ranked of 40", 2, m) for m in methods]
+    for scene, every, rank in rows:
+        if list(every) != methods or list(rank) != methods:
+            raise ValueError(f"plot_protocols: scene '{scene}' has methods {list(every)} / {list(rank)}, "
+                             f"expected {methods} in both")
+    series = [(f"{m}, every sample", 1, m) for m in methods] + [(f"{m}, {ranked}", 2, m) for m in methods]
     fig, ax = plt.subplots(figsize=(max(7.0, 1.3 * len(rows)), 3.6))
     width = 0.8 / len(series)
     xs = np.arange(len(rows))
