@@ -130,7 +130,7 @@ class GraspPipeline:
         found = np.isfinite(dist[np.arange(N), best])
         for i, k, b in zip(idx[found], np.flatnonzero(found), best[found], strict=True):
             res.arm_joints[i] = q[k, b].numpy()
-            res.ik_branch[i] = b
+            res.ik_branch[i] = int(sols.branch_index[k, b])  # the solver's index, as the sampler reports it
             res.min_clearance[i] = float(clearance[k, b])
             res.collision_free[i] = bool(clearance[k, b] > 0)
             wrist = self.arm.wrist_pose(q[k, b])

@@ -377,13 +377,18 @@ def test_an_evaluation_for_the_lowest_keeps_them_exact_and_skips_the_others(ur5)
     assert torch.equal(c.evaluate(x, w, hand_joints=hand, gradient=False, lowest=(B, offset)).f, full.f)
 
 
+def _corridor_poses(ur5):
+    """100 wrist poses near the UR5 with hand joints, a q_cur and the weights of the branch tests."""
+    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
+    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
+    return x, hand, q_cur, CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+
+
 def test_evaluation_at_a_given_branch(ur5):
     """branch_per_step's evaluation: at q*'s own branch it gives the full evaluation's values;
     at another branch that branch's q, whatever its cost."""
     c = ArmConstraints(ur5, load_scene("s1_corridor"), hand_spheres=True)
-    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
-    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
-    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    x, hand, q_cur, w = _corridor_poses(ur5)
     full = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
     at = c.evaluate(x, w, q_cur=q_cur, hand_joints=hand, branch=full.branch)
     for name in ("q", "branch", "f", "f_reach", "f_colli", "f_joint", "clearance", "grad_twist"):
@@ -400,9 +405,7 @@ def test_the_nearest_ik_order_keeps_the_branches_nearest_q_cur(ur5):
     set is not the solver's first K; over all branches q* and g are the solver order's."""
     scene = load_scene("s1_corridor")
     solver, nearest = ArmConstraints(ur5, scene), ArmConstraints(ur5, scene, ik_order="nearest")
-    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
-    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
-    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    x, hand, q_cur, w = _corridor_poses(ur5)
     every = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
     two = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
     dist = ((every.ik_solutions - q_cur) ** 2).sum(-1)
@@ -413,6 +416,27 @@ def test_the_nearest_ik_order_keeps_the_branches_nearest_q_cur(ur5):
     all_nearest = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
     torch.testing.assert_close(all_nearest.q, every.q)
     torch.testing.assert_close(all_nearest.f, every.f)
+    # q*'s branch is named by the solver's index, not by its position in the reordered set
+    assert torch.equal(all_nearest.branch, every.branch)
+    torch.testing.assert_close(two.q, every.ik_solutions[torch.arange(100), two.branch])
+
+
+def test_a_given_branch_is_the_solvers_branch_under_a_reordered_ik_order(ur5):
+    """branch_per_step and reach_stop_alternating follow q*'s branch from pose to pose: under
+    ik_order nearest the positions change with the pose, so the branch is the solver's index, and
+    it is evaluated even where num_ik_solutions would no longer keep it."""
+    scene = load_scene("s1_corridor")
+    solver, nearest = ArmConstraints(ur5, scene), ArmConstraints(ur5, scene, ik_order="nearest")
+    x, hand, q_cur, w = _corridor_poses(ur5)
+    every = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand)
+    branch = (every.branch + 3) % 8
+    at = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand, branch=branch, num_ik_solutions=2)
+    same = solver.evaluate(x, w, q_cur=q_cur, hand_joints=hand, branch=branch)
+    assert torch.equal(at.branch, branch)
+    for name in ("q", "f", "f_reach", "f_colli", "clearance", "grad_twist"):
+        torch.testing.assert_close(getattr(at, name), getattr(same, name), rtol=1e-6, atol=1e-9, msg=name)
+    kept = nearest.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
+    assert not torch.isin(branch, kept.branch).all()  # some of them outside the 2 nearest
 
 
 def test_the_valid_first_ik_order_keeps_the_first_valid_branches(ur5):
@@ -420,9 +444,7 @@ def test_the_valid_first_ik_order_keeps_the_first_valid_branches(ur5):
     which are the solver's first where those are valid and others where they are not."""
     scene = load_scene("s1_corridor")
     solver, valid = ArmConstraints(ur5, scene), ArmConstraints(ur5, scene, ik_order="valid_first")
-    x, hand, _ = _poses_near_the_arm(ur5, 100, seed=8, far=0)
-    q_cur = torch.tensor([0.1, -1.2, 1.5, -1.9, -1.5, 0.2], dtype=torch.float64)
-    w = CostWeights(lambda_c=torch.full((100,), 30.0, dtype=torch.float64), alpha=0.7)
+    x, hand, q_cur, w = _corridor_poses(ur5)
     sols = ur5.ik(x, q_cur)
     two = valid.evaluate(x, w, q_cur=q_cur, hand_joints=hand, num_ik_solutions=2)
     torch.testing.assert_close(two.ik_solutions, sols.valid_first().q[:, :2])

@@ -93,6 +93,13 @@ def test_nearest_first_orders_each_poses_branches_by_joint_distance(ur5):
     assert torch.equal(near.within_limits, sol.within_limits.gather(1, order))
     assert not near.exact[:5].any()
     assert torch.equal(near.q, sol.q.gather(1, order[..., None].expand(-1, -1, 6)))
+    assert torch.equal(near.branch_index, order) and sol.solver_index is None
+    assert torch.equal(sol.branch_index, torch.arange(8).expand(50, 8))
+    for branch in range(8):  # position_of finds each solver branch where the order put it
+        at = near.position_of(torch.full((50,), branch))
+        assert torch.equal(near.q[torch.arange(50), at], sol.q[:, branch])
+    again = near.valid_first()  # a reordered set reordered again keeps the solver's indices
+    assert torch.equal(again.q, sol.q.gather(1, again.branch_index[..., None].expand(-1, -1, 6)))
 
 
 def test_valid_first_puts_each_poses_valid_branches_first_in_the_solvers_order(ur5):

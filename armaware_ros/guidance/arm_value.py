@@ -68,7 +68,7 @@ class ArmValue:
     """g(x), q* and the terms at q* for B poses. Raw terms are unweighted."""
 
     q: torch.Tensor  # (B, n) q*
-    branch: torch.Tensor  # (B,) index of q* in the IK set
+    branch: torch.Tensor  # (B,) the solver's index of q*'s IK branch (IkSolutions.branch_index)
     f: torch.Tensor  # (B,) g(x) = f(x, q*)
     f_reach: torch.Tensor  # (B,)
     f_colli: torch.Tensor  # (B,)
@@ -338,9 +338,10 @@ class ArmConstraints:
         check=False skips the validation of the inputs (evaluate_compiled does it before).
         laps: a guidance.context.Laps that times the parts "ik", "fk" (with the reach error),
         "clearance" (hand and arm spheres against the scene SDF, the costs) and "gradient".
-        branch (B,): evaluate only this branch of each pose's IK set (an index into the set that
-        num_ik_solutions leaves), which is then q*: FK, clearance and costs for one configuration
-        per pose instead of K (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
+        branch (B,): evaluate only this branch of each pose's IK set (the solver's index, as
+        ArmValue.branch reports it, whatever ik_order and num_ik_solutions do to the set), which is
+        then q*: FK, clearance and costs for one configuration per pose instead of K
+        (SamplerOptions.branch_per_step). ik_solutions is then (B, 1, n).
         lowest (count, offset (B,)): only g is wanted, and only where g + offset may be among the
         `count` lowest (the start noise choice's shared pool); where the pruning's bounds show that
         it cannot be, the arm's clearance of the other branches is skipped and f is +inf (the other
@@ -377,8 +378,10 @@ class ArmConstraints:
             q_ref = q_cur if q_cur is not None else arm.home
         sols = arm.ik(x, q_ref.to(dtype), check=False).in_order(self.ik_order, q_ref)
         q = sols.q if num_ik_solutions is None else sols.q[:, :num_ik_solutions]
-        if branch is not None:
-            q = _gather(q, branch)[:, None]
+        branch_index = sols.branch_index[:, :q.shape[1]]
+        if branch is not None:  # the solver's branch, wherever the order put it
+            q = _gather(sols.q, sols.position_of(branch))[:, None]
+            branch_index = branch[:, None]
         K = q.shape[1]
         _lap(laps, "ik")
         fk = arm.tree.forward(q, fusible) if fusible else arm.fk(q)
@@ -408,7 +411,8 @@ class ArmConstraints:
             hand_local = None
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
-        return BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand)
+        return BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand,
+                           branch_index)
 
     def _terms_and_first_branch(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions
                                 ) -> tuple[BranchTerms, FkResult, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
@@ -435,7 +439,7 @@ class ArmConstraints:
         q_star = _gather(q, branch)
         value = ArmValue(
             q=q_star,
-            branch=branch if given is None else given,
+            branch=_gather(terms.branch_index, branch) if given is None else given,
             f=_gather(f, branch),
             f_reach=_gather(terms.f_reach, branch),
             f_colli=_gather(f_colli, branch),
@@ -521,6 +525,7 @@ class BranchTerms:
     hand_local: torch.Tensor | None  # the hand's sphere centres in the hand frame, (S, 3) or (B, S, 3)
     d_hand: torch.Tensor  # (B,) the hand's smallest clearance (+inf without hand spheres)
     s_hand: torch.Tensor  # (B,) the hand sphere attaining it
+    branch_index: torch.Tensor  # (B, K) the solver's index of each branch (IkSolutions.branch_index)
 
 
 def _possibly_lowest(more: torch.Tensor, bounds: tuple[torch.Tensor, torch.Tensor], lowest

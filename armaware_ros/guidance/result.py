@@ -20,7 +20,7 @@ class SampleResult:
     wrist_poses: np.ndarray  # (B, 4, 4) hand base frame in the arm base frame
     hand_joints: np.ndarray  # (B, h) rad, predicted by the model's joint regressor
     arm_joints: np.ndarray  # (B, n) rad, q*
-    ik_branch: np.ndarray  # (B,) int, index of q* in the IK solution set
+    ik_branch: np.ndarray  # (B,) int, the solver's index of q*'s IK branch (whatever ik_order)
     scores: np.ndarray  # (B,) evaluator success probability
     f: np.ndarray  # (B,) f(x, q*) with the evaluation weights
     f_reach: np.ndarray  # (B,)

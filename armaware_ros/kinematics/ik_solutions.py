@@ -17,15 +17,33 @@ class IkSolutions:
     exact: (B, K) the solver reached the pose (closed-form arguments were in range, or
        the numeric residual is below tolerance).
     within_limits: (B, K) every joint inside its limits.
+    solver_index: (B, K) long, the solver's index of each entry once the set is reordered
+       (`in_order`); None in the solver's own order. A branch keeps its identity by this index:
+       the position of a branch in a reordered set changes with the pose.
     """
 
     q: torch.Tensor
     exact: torch.Tensor
     within_limits: torch.Tensor
+    solver_index: torch.Tensor | None = None
 
     @property
     def valid(self) -> torch.Tensor:
         return self.exact & self.within_limits
+
+    @property
+    def branch_index(self) -> torch.Tensor:
+        """(B, K) the solver's index of each entry (0..K-1 in every row in the solver's order)."""
+        if self.solver_index is not None:
+            return self.solver_index
+        B, K = self.exact.shape
+        return torch.arange(K).expand(B, K)
+
+    def position_of(self, branch: torch.Tensor) -> torch.Tensor:
+        """(B,) the position in this set of the solver's branch `branch` (B,) of each pose."""
+        if self.solver_index is None:
+            return branch
+        return (self.solver_index == branch[:, None]).to(torch.int8).argmax(dim=1)
 
     def in_order(self, order: str, q_ref: torch.Tensor) -> IkSolutions:
         """The set in the order that SamplerOptions.ik_order names: "solver" (as returned),
@@ -53,9 +71,10 @@ class IkSolutions:
         return self.reordered((~self.valid).to(torch.int64).argsort(dim=1, stable=True))
 
     def reordered(self, order: torch.Tensor) -> IkSolutions:
-        """The branches of each pose in the order `order` (B, K), indices into this set."""
+        """The branches of each pose in the order `order` (B, K), indices into this set; each entry
+        keeps its solver index (solver_index)."""
         return IkSolutions(self.q.gather(1, order[..., None].expand_as(self.q)), self.exact.gather(1, order),
-                           self.within_limits.gather(1, order))
+                           self.within_limits.gather(1, order), self.branch_index.gather(1, order))
 
 
 def wrap_to_pi(q: torch.Tensor) -> torch.Tensor:
