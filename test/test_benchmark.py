@@ -216,3 +216,18 @@ def test_the_protocol_plot_draws_every_scene_and_method(tmp_path):
     with pytest.raises(ValueError, match="scene 'b' has methods"):  # a ranked row without a method of the first row
         plot_protocols([rows[0], ("b", {"guided": 1.0, "rs": 2.0}, {"guided": 3.0})], "OSR", tmp_path / "x.png",
                        "10 ranked of 40")
+
+
+def test_a_runs_method_table_names_every_metric_and_dashes_what_a_run_did_not_record():
+    from armaware_ros.evaluation.benchmark import METHOD_TABLE_HEAD, method_table
+
+    new = {"CFR": 96.25, "RFR": 98.5, "FR": 96.25, "GSR": 56.1039, "SR": 54.0, "OSR": 92.5, "AJP": 0.45812,
+           "CFR_spheres": 88.0, "sphere_disagreement_pct": 8.25, "FR_self_free": 94.0, "ms_per_grasp": 38.354}
+    old = {k: v for k, v in new.items() if k not in ("FR_self_free", "CFR_spheres")} | {"AJP": None}
+    rows = method_table({"guided": new, "rs": old}, digits=2)
+    assert rows[:2] == METHOD_TABLE_HEAD and len(rows) == 4
+    assert rows[2] == ("| guided | 96.25 | 98.50 | 96.25 | 56.10 | 54.00 | 92.50 | 0.4581 | 88.00 | 8.25 | 94.00 "
+                       "| 38.4 |")
+    assert rows[3] == "| rs | 96.25 | 98.50 | 96.25 | 56.10 | 54.00 | 92.50 | - | - | 8.25 | - | 38.4 |"
+    assert method_table({"guided": new}, digits=1)[2].startswith("| guided | 96.2 | 98.5 | 96.2 | 56.1 |")
+    assert all(r.count("|") == METHOD_TABLE_HEAD[0].count("|") for r in rows)

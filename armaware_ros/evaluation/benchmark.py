@@ -392,24 +392,34 @@ def ranked_text(report: dict) -> str:
             f"feasible by the MuJoCo check first, then by the evaluator's score)")
 
 
+METHOD_TABLE_HEAD = ["| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo "
+                     "| FR self-free | ms/grasp |",
+                     "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+
+
+def method_table(methods: dict, digits: int) -> list[str]:
+    """A run's table, one row per method: the percentages to `digits` decimals, AJP to 4, ms/grasp
+    to 1, '-' where a run did not record a figure (runs older than the metric). The run's markdown
+    (markdown_table) and docs/results.md (armaware_ros.evaluation.report) both render it."""
+    def fmt(x, places=digits):
+        return "-" if x is None else f"{x:.{places}f}"
+
+    rows = list(METHOD_TABLE_HEAD)
+    for label, m in methods.items():
+        cells = ([fmt(m.get(k)) for k in ("CFR", "RFR", "FR", "GSR", "SR", "OSR")] + [fmt(m.get("AJP"), 4)]
+                 + [fmt(m.get(k)) for k in ("CFR_spheres", "sphere_disagreement_pct", "FR_self_free")]
+                 + [fmt(m.get("ms_per_grasp"), 1)])
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    return rows
+
+
 def markdown_table(report: dict) -> str:
     lines = [f"# Benchmark: {report['arm']} in {report['scene']}", "",
              f"`{report['command']}`", "",
              f"{report['objects']} objects x {report['grasps_per_object']} grasps{ranked_text(report)}, "
              f"model: {report['model']}", "",
              f"measured on: {machines_text(report.get('machines')) or 'unrecorded'}", "",
-             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad^2) | CFR spheres "
-             "| sphere/MuJoCo disagree | FR self-free | ms/grasp |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-
-    def fmt(x, digits=2):
-        return "-" if x is None else f"{x:.{digits}f}"
-
-    for label, m in report["methods"].items():
-        lines.append(f"| {label} | {fmt(m['CFR'])} | {fmt(m['RFR'])} | {fmt(m['FR'])} | {fmt(m['GSR'])} | "
-                     f"{fmt(m['SR'])} | {fmt(m['OSR'])} | {fmt(m['AJP'], 4)} | {fmt(m['CFR_spheres'])} | "
-                     f"{fmt(m['sphere_disagreement_pct'])} | {fmt(m.get('FR_self_free'))} | "
-                     f"{fmt(m['ms_per_grasp'], 1)} |")
+             *method_table(report["methods"], digits=2)]
     return "\n".join(lines) + "\n"
 
 

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from armaware_ros.evaluation.benchmark import ranked_text
+from armaware_ros.evaluation.benchmark import method_table, ranked_text
 from armaware_ros.evaluation.machine import machine_tag, machines_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -42,14 +42,7 @@ def bench_section(path: Path) -> list[str]:
     lines = [f"### {r['arm']} in {r['scene']} (`{path.relative_to(REPO_ROOT)}`)", "",
              f"{r['objects']} test objects x {r['grasps_per_object']} grasps{ranked_text(r)}, model `{r['model']}`, "
              f"execution check {'on' if r.get('gsr', True) else 'off'}{_machines(r)}.", "", f"`{r['command']}`", "",
-             "| Method | CFR | RFR | FR | GSR | SR | OSR | AJP (rad²) | CFR spheres | sphere≠MuJoCo | FR self-free "
-             "| ms/grasp |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for label, m in r["methods"].items():
-        lines.append(f"| {label} | {_fmt(m['CFR'])} | {_fmt(m['RFR'])} | {_fmt(m['FR'])} | {_fmt(m['GSR'])} | "
-                     f"{_fmt(m['SR'])} | {_fmt(m['OSR'])} | {_fmt(m['AJP'], 4)} | {_fmt(m.get('CFR_spheres'))} | "
-                     f"{_fmt(m.get('sphere_disagreement_pct'))} | {_fmt(m.get('FR_self_free'))} | "
-                     f"{_fmt(m.get('ms_per_grasp'))} |")
+             *method_table(r["methods"], digits=1)]
     img = DOCS / "images" / f"{path.stem}.png"
     if img.is_file():
         lines += ["", f"![{path.stem}](images/{img.name})"]
