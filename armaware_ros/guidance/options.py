@@ -18,6 +18,7 @@ from pathlib import Path
 import yaml
 
 from armaware_ros.kinematics.config_paths import config_dir
+from armaware_ros.kinematics.ik_solutions import IK_ORDERS
 
 GRADIENT_AT = ("x0", "xt")
 GUIDANCE_SPACE = ("vector", "pose")
@@ -26,7 +27,6 @@ STEP_SCHEDULE = ("beta", "constant")
 GUIDANCE_PIVOT = ("wrist", "object")
 RECURRENCE_NOISE = ("fresh", "predicted")
 START_NOISE_POOL = ("candidate", "shared")
-IK_ORDER = ("solver", "nearest", "valid_first")
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ class SamplerOptions:
 
         need(self.num_inference_steps >= 1, "num_inference_steps", "must be >= 1")
         need(self.num_ik_solutions is None or self.num_ik_solutions >= 1, "num_ik_solutions", "must be >= 1 or null")
-        need(self.ik_order in IK_ORDER, "ik_order", f"must be one of {IK_ORDER}")
+        need(self.ik_order in IK_ORDERS, "ik_order", f"must be one of {IK_ORDERS}")
         need(self.gradient_at in GRADIENT_AT, "gradient_at", f"must be one of {GRADIENT_AT}")
         need(self.gradient_clip is None or self.gradient_clip > 0, "gradient_clip", "must be > 0 or null")
         need(self.guidance_space in GUIDANCE_SPACE, "guidance_space", f"must be one of {GUIDANCE_SPACE}")

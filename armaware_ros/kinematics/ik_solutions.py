@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import torch
 
+IK_ORDERS = ("solver", "nearest", "valid_first")  # the orders `IkSolutions.in_order` knows
+
 
 @dataclass
 class IkSolutions:
@@ -54,7 +56,7 @@ class IkSolutions:
             return self.nearest_first(q_ref)
         if order == "valid_first":
             return self.valid_first()
-        raise ValueError(f"unknown IK order '{order}' (known: solver, nearest, valid_first)")
+        raise ValueError(f"unknown IK order '{order}' (known: {', '.join(IK_ORDERS)})")
 
     def nearest_first(self, q_ref: torch.Tensor) -> IkSolutions:
         """The set reordered per pose by squared joint distance to q_ref ((B, n) or (n,)), nearest
