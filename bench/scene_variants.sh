@@ -3,13 +3,30 @@
 # 20 benchmark objects x 10 grasps, in S1 / S2 and in wider or shorter variants of them, or in B
 # and variants with the objects farther out and smaller stands (bench/scene_variants/*.yaml),
 # then one table. About 80 s per scene on one core; resumable (per-object files under
-# $OUT/work_<scene>). Usage: bench/scene_variants.sh [scene names... | b-pilot]
+# $OUT/work_<arm>_<scene>). Usage: bench/scene_variants.sh [scene names... | b-pilot | s4-pilot]
+# Run from the venv (python on PATH: PATH=.venv/bin:$PATH).
+#
+# s4-pilot (thirty-fifth session, docs/results.md "S4 calibration"): the Panda's RS alone, without
+# the execution check, the first 40 objects, in S4 as it was until the thirty-fourth session
+# (s4_until_s34) and variants with a lower board, the objects nearer the robot or higher, with and
+# without the board: where does RS's FR fall in the issue's 10-35 % band? (s4_nearer_h24 is the S4
+# of config/scenes since.) ARM, METHODS, OBJECTS and NO_GSR (1: --no-gsr) override what a preset sets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-.cache/scene_variants}
-OBJECTS=${OBJECTS:-20}
-mkdir -p "$OUT"
 scenes=("$@")
+if [ "${scenes[*]:-}" = s4-pilot ]; then
+  scenes=(s4_until_s34 s4_noboard s4_h24 s4_h20 s4_near s4_near_noboard s4_near_h24 s4_near_h22 s4_near_h20 s4_nearer_h24 s4_tall
+          s4_tall_noboard)
+  ARM=${ARM:-panda} METHODS=${METHODS:-rs} OBJECTS=${OBJECTS:-40} NO_GSR=${NO_GSR:-1} WORKERS=${WORKERS:-2}
+fi
+ARM=${ARM:-ur5}
+METHODS=${METHODS:-guided,rs}
+OBJECTS=${OBJECTS:-20}
+WORKERS=${WORKERS:-1}
+gsr=()
+[ "${NO_GSR:-0}" = 1 ] && gsr=(--no-gsr)
+mkdir -p "$OUT"
 if [ "${scenes[*]:-}" = b-pilot ]; then
   scenes=(b b_x89 b_x93 b_s08 b_x89s08 b_x93s08 b_x97s08 b_x100s08 b_s06 b_x93s06 b_x97s06 b_table b_table_x89)
 elif [ ${#scenes[@]} -eq 0 ]; then
@@ -18,19 +35,27 @@ fi
 for v in "${scenes[@]}"; do
   scene=$v
   [ -f "bench/scene_variants/$v.yaml" ] && scene=bench/scene_variants/$v.yaml
-  python -m armaware_ros.evaluation.benchmark --arm ur5 --scene "$scene" --methods guided,rs \
-    --objects "$OBJECTS" --grasps-per-object 10 --seed 0 --dataset data/benchmark_objects --workers 1 --threads 1 \
-    --work "$OUT/work_$v" --out "$OUT/bench_$v.json" --no-plot
+  python -m armaware_ros.evaluation.benchmark --arm "$ARM" --scene "$scene" --methods "$METHODS" \
+    --objects "$OBJECTS" --grasps-per-object 10 --seed 0 --dataset data/benchmark_objects --workers "$WORKERS" \
+    --threads 1 --work "$OUT/work_${ARM}_$v" --out "$OUT/bench_${ARM}_$v.json" --no-plot "${gsr[@]}"
 done
-python - "$OUT" "${scenes[@]}" <<'PY'
+python - "$OUT" "$ARM" "${scenes[@]}" <<'PY'
 import json, sys
-out, scenes = sys.argv[1], sys.argv[2:]
+out, arm, scenes = sys.argv[1], sys.argv[2], sys.argv[3:]
 keys = ("CFR", "RFR", "FR", "GSR", "SR", "OSR")
-print("| scene | guided " + " / ".join(keys) + " | RS " + " / ".join(keys) + " | RFR guided / RS | FR guided / RS |")
-print("|---|---|---|---|---|")
-for v in scenes:
-    m = json.load(open(f"{out}/bench_{v}.json"))["methods"]
-    g, r = m["guided"], m["rs"]
-    print(f"| {v} | " + " / ".join(f"{g[k]:.1f}" for k in keys) + " | " + " / ".join(f"{r[k]:.1f}" for k in keys)
-          + f" | {g['RFR'] / max(r['RFR'], 1e-9):.2f}x | {g['FR'] / max(r['FR'], 1e-9):.2f}x |")
+runs = {v: json.load(open(f"{out}/bench_{arm}_{v}.json"))["methods"] for v in scenes}
+both = all("guided" in m for m in runs.values())
+print("| scene | " + ("guided " + " / ".join(keys) + " | " if both else "") + "RS " + " / ".join(keys) + " |"
+      + (" RFR guided / RS | FR guided / RS |" if both else ""))
+print("|---|---|" + ("---|---|---|" if both else ""))
+for v, m in runs.items():
+    r = m["rs"]
+    row = f"| {v} | "
+    if both:
+        row += " / ".join(f"{m['guided'][k]:.1f}" for k in keys) + " | "
+    row += " / ".join(f"{r[k]:.1f}" for k in keys) + " |"
+    if both:
+        g = m["guided"]
+        row += f" {g['RFR'] / max(r['RFR'], 1e-9):.2f}x | {g['FR'] / max(r['FR'], 1e-9):.2f}x |"
+    print(row)
 PY

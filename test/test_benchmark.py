@@ -63,6 +63,13 @@ def test_cached_results_made_with_other_options_are_computed_again(tmp_path, cap
     assert a["guided"] != a["rs"] != no_gsr["rs"]
     assert a["guided"] != method_stamps("panda", methods, "synthetic", 3, True)["guided"]  # the arms: entry
     assert a["guided"] != method_stamps("ur5_dls", methods, "synthetic", 3, True)["guided"]  # the arm's IK
+    from armaware_ros.evaluation.bench_scene import bench_scene_file
+
+    s2 = bench_scene_file("s2")
+    in_s2 = method_stamps("ur5", methods, "synthetic", 3, True, scene=s2)
+    moved = {**s2, "placement": {**s2["placement"], "x": [0.5, 0.54]}}  # the same file with the objects moved
+    assert in_s2["guided"] != a["guided"] and in_s2 == method_stamps("ur5", methods, "synthetic", 3, True, scene=s2)
+    assert in_s2["guided"] != method_stamps("ur5", methods, "synthetic", 3, True, scene=moved)["guided"]
     work = tmp_path / "work"
     args = ["--arm", "ur5", "--scene", "s2", "--objects", "2", "--grasps-per-object", "3", "--synthetic-model",
             "--work", str(work), "--no-plot", "--no-gsr", "--methods", "rs", "--out", str(tmp_path / "rs.json")]
@@ -82,7 +89,8 @@ def test_cached_results_made_with_other_options_are_computed_again(tmp_path, cap
     assert main(args) == 0
     assert "have no stamp or another one" in capsys.readouterr().err
     again = json.loads(first.read_text())
-    assert again["rs"]["reach_feasible"] == fresh["reach_feasible"] and again["stamps"]["rs"] == no_gsr["rs"]
+    in_s2_no_gsr = method_stamps("ur5", methods, "synthetic", 3, False, scene=s2)
+    assert again["rs"]["reach_feasible"] == fresh["reach_feasible"] and again["stamps"]["rs"] == in_s2_no_gsr["rs"]
 
 
 def test_a_later_run_adds_methods_and_keeps_the_finished_ones(tmp_path):

@@ -14,9 +14,26 @@ SCENE_FILES = sorted((ROOT / "bench" / "scene_variants").glob("*.yaml")) + [
 ]
 
 
-def test_the_pilot_has_variants_of_s1_s2_and_b():
+def test_the_pilot_has_variants_of_s1_s2_b_and_s4():
     names = {p.stem for p in SCENE_FILES}
-    assert {"s1_corridor", "b_boundary", "s1_w22x45", "s2_s34b80", "b_x97s06", "b_table"} <= names
+    assert {"s1_corridor", "b_boundary", "s1_w22x45", "s2_s34b80", "b_x97s06", "b_table", "s4_until_s34",
+            "s4_nearer_h24"} <= names
+
+
+def test_s4_is_the_variant_its_calibration_chose():
+    """config/scenes/s4_partition.yaml is the s4-pilot's s4_nearer_h24 (docs/results.md, "S4 calibration"),
+    and s4_until_s34 keeps the geometry benchmarked before."""
+    import yaml
+
+    def geometry(path):
+        data = yaml.safe_load(path.read_text())
+        return {k: v for k, v in data.items() if k != "name"}
+
+    variants = ROOT / "bench" / "scene_variants"
+    s4 = geometry(ROOT / "config" / "scenes" / "s4_partition.yaml")
+    assert s4 == geometry(variants / "s4_nearer_h24.yaml")
+    before = geometry(variants / "s4_until_s34.yaml")
+    assert before != s4 and before["placement"]["x"] == [0.56, 0.60]
 
 
 @pytest.mark.parametrize("path", SCENE_FILES, ids=lambda p: p.stem)

@@ -66,6 +66,13 @@ def _range(spec: dict, key: str, where: str, default=None) -> tuple[float, float
     return float(value[0]), float(value[1])
 
 
+def bench_scene_file(name_or_path: str | Path) -> dict:
+    """The benchmark scene file's contents (obstacles, placement, reference configurations; its
+    comments aside): what a benchmark result depends on of its scene."""
+    key = SCENE_ALIASES.get(str(name_or_path).lower(), name_or_path)
+    return yaml.safe_load(find_config("scenes", key).read_text())
+
+
 def load_bench_scene(name_or_path: str | Path) -> BenchScene:
     """A benchmark scene by alias (s1, s2, s3, s4, b, r), name or path."""
     key = SCENE_ALIASES.get(str(name_or_path).lower(), name_or_path)

@@ -98,14 +98,14 @@ def _arm_config(arm: str) -> dict:
 
 
 def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, grasps: int, gsr: bool,
-                  candidates: int | None = None) -> dict:
+                  candidates: int | None = None, scene: dict | None = None) -> dict:
     """label -> a digest of what a method's per-object results depend on besides the object: the
     arm's config (its IK solver among them), the sampler options it resolves to for the arm
     (config/sampler.yaml with the arms: entry of the arm's name, then the spec's overrides), the
-    weights' bytes, the grasps per object (and the candidates they are ranked from, where more) and
-    whether GSR is judged. A cached result whose stamp
-    differs (the defaults changed, other weights) is computed again instead of being reported under
-    the same label."""
+    weights' bytes, the grasps per object (and the candidates they are ranked from, where more),
+    whether GSR is judged and the scene file's contents (bench_scene_file; its geometry and
+    placement). A cached result whose stamp differs (the defaults changed, other weights, a scene
+    moved) is computed again instead of being reported under the same label."""
     import hashlib
     from dataclasses import asdict
 
@@ -119,6 +119,8 @@ def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, gr
                 "arm": arm_config, "weights": weights, "grasps": grasps, "gsr": gsr}
         if candidates is not None and candidates != grasps:
             what["candidates"] = candidates  # only then: the paper protocol's stamps stay as they were
+        if scene is not None:
+            what["scene"] = scene
         stamps[label] = hashlib.sha1(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
     return stamps
 
@@ -454,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from armaware_ros.data.dataset import load_manifest
-    from armaware_ros.evaluation.bench_scene import load_bench_scene
+    from armaware_ros.evaluation.bench_scene import bench_scene_file, load_bench_scene
 
     argv_list = sys.argv[1:] if argv is None else argv
     command = "python -m armaware_ros.evaluation.benchmark " + " ".join(shlex.quote(a) for a in argv_list)
@@ -482,7 +484,8 @@ def main(argv: list[str] | None = None) -> int:
     short = bench.name.split("_")[0]
     work = Path(args.work) if args.work else REPO_ROOT / ".cache" / "bench" / f"{args.arm}_{short}_{args.tag}"
     work.mkdir(parents=True, exist_ok=True)
-    stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr, candidates)
+    stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr, candidates,
+                           bench_scene_file(args.scene))
     tasks, results, stale = [], [], {}
     for k, e in enumerate(entries):
         path = work / f"object_{k:04d}.json"
@@ -508,7 +511,8 @@ def main(argv: list[str] | None = None) -> int:
                       "previous": previous})
     for label, n in stale.items():
         print(f"{label}: {n} cached per-object results in {work} have no stamp or another one (another arm "
-              f"config, other sampler options, weights, grasps or candidates per object, or GSR): computed again",
+              f"config, other sampler options, weights, grasps or candidates per object, GSR, or the scene "
+              f"file): computed again",
               file=sys.stderr, flush=True)
     progress = Progress(len(entries), len(results))
 

@@ -180,8 +180,9 @@ def main(argv: list[str] | None = None) -> int:
     previous = RESULTS / "previous"
     if previous.is_dir():
         lines += ["## Earlier figures, not rerun", "",
-                  f"From `{previous.relative_to(REPO_ROOT)}/`: runs made with earlier code, weights or defaults "
-                  "(each JSON names its command and model); kept for the record, not comparable to the tables above. "
+                  f"From `{previous.relative_to(REPO_ROOT)}/`: runs made with earlier code, weights, defaults or "
+                  "scenes (each JSON names its command and model); kept for the record, not comparable to the tables "
+                  "above. "
                   "The Panda's were judged with the Franka gripper's own geoms still in the MuJoCo robot world "
                   "(removed in the twelfth session).",
                   ""]
