@@ -118,6 +118,9 @@ rotation_weight: 0.1           # metres per radian in f_reach = 1/2 (|dp|^2 + w^
 use_reach: true                # the "w/o" ablations switch one constraint off
 use_collision: true
 use_joint: true
+self_collision: false          # the robot against itself: the clearance of the arm config's self_collision_pairs joins the collision term (off: the paper's constraints; docs/results.md "Self-collision term")
+self_collision_gradient: true  # with self_collision: false leaves the term out of grad g, so that it only chooses q* among the IK branches
+self_collision_margin: 0.0     # m added to the pairs' sphere clearance, as the spheres over-cover the links (the Panda's: 0.015, arms; its link 5 and 7 spheres are never 17 mm apart)
 hand_spheres: true             # the hand's spheres (at x, with predicted joints) join the collision term
 # torch.compile the constraint evaluation (IK set, FK, clearance, costs, gradient). Tens of poses
 # (the service): one graph, 2-3x faster, where the ~600 eager kernels' fixed cost dominates. From
@@ -212,6 +215,7 @@ arms:
     reach_steps_after_fit: 30
     reach_stop_alternating: true
   panda:
+    self_collision_margin: 0.015   # with self_collision: the sphere verdict then flags 12.9 % of random configurations, MuJoCo 12.5 % (docs/results.md "Self-collision term")
     eta_lambda: 0.0
     guidance_after_fit: 20
     iterations_until_feasible: true

@@ -39,6 +39,7 @@ from pytorch_kinematics import transforms as pkt
 
 from armaware_ros.compiled import SHORT_VECTORS, CompiledFunction
 from armaware_ros.constraints.fused_clearance import ClearanceKernel
+from armaware_ros.guidance.self_clearance import SelfClearance
 from armaware_ros.kinematics.arm import ArmModel
 from armaware_ros.kinematics.pose_checks import check_joints, check_poses
 from armaware_ros.kinematics.spheres import SphereModel
@@ -61,6 +62,9 @@ class CostWeights:
     use_reach: bool = True
     use_collision: bool = True
     use_joint: bool = True
+    use_self_collision: bool = False  # the robot against itself (guidance.self_clearance), with the collision term
+    self_collision_gradient: bool = True  # False: the term chooses q* among the branches and leaves grad g alone
+    self_collision_margin: float = 0.0  # m added to the pairs' sphere clearance (the spheres over-cover the links)
 
 
 @dataclass
@@ -84,6 +88,7 @@ class ArmValue:
     grad_twist: torch.Tensor | None = None  # (B, 6) dg/dxi, see the module docstring
     grad_hard_twist: torch.Tensor | None = None  # (B, 6) gradient of f_c alone (per unit lambda_c)
     grad_soft_twist: torch.Tensor | None = None  # (B, 6) gradient of lambda_s f_joint
+    self_clearance: torch.Tensor | None = None  # (B,) m, the self_collision_pairs' smallest sphere clearance at q*
 
     def gradient_with(self, lambda_c: torch.Tensor) -> torch.Tensor:
         """grad g for another lambda_c at the same q* (Algorithm 1 updates lambda_c before the gradient)."""
@@ -131,6 +136,7 @@ class ArmConstraints:
         groups = [(self._frame == f).nonzero().squeeze(-1) for f in torch.unique(self._frame)]
         self._subset = torch.stack([idx[self._radius[idx].argmax()] for idx in groups])
         self._kernel = ClearanceKernel()
+        self._self = SelfClearance.of(arm, self._moving)  # None: the arm config names no pairs
         if self.use_hand_spheres:
             self._hand_radius = arm.hand.spheres.radius
         self._compiled_evaluate = CompiledFunction(self.evaluate, "the constraint evaluation", dynamic=None,
@@ -411,8 +417,18 @@ class ArmConstraints:
             hand_local = None
             d_hand = torch.full((B,), float("inf"), dtype=dtype)
             s_hand = torch.zeros(B, dtype=torch.long)
-        return BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand,
-                           branch_index)
+        terms = BranchTerms(q, fk, e_p, e_r, over, under, f_reach, f_joint, lam_c, hand_local, d_hand, s_hand,
+                            branch_index)
+        if weights.use_self_collision:
+            if self._self is None:
+                raise ValueError(f"self_collision is on, and arm '{arm.name}' names no self_collision_pairs "
+                                 f"({arm.config_file})")
+            terms.self_local = hand_local
+            if hand_local is None and arm.hand is not None:  # the pairs may name hand links without hand spheres
+                terms.self_local = arm.hand.sphere_centres(hand_joints, dtype=dtype, check=False, fusible=fusible)
+            terms.d_self, terms.pair_self = self._self.clearance(fk, terms.self_local)
+            terms.d_self = terms.d_self + weights.self_collision_margin
+        return terms
 
     def _terms_and_first_branch(self, x, weights: CostWeights, q_cur, q_ref, hand_joints, num_ik_solutions
                                 ) -> tuple[BranchTerms, FkResult, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
@@ -452,6 +468,7 @@ class ArmConstraints:
             reach_error_rad=_gather(e_r, branch).norm(dim=-1),
             within_limits=((q_star >= lower - 1e-9) & (q_star <= upper + 1e-9)).all(-1),
             ik_solutions=q,
+            self_clearance=None if terms.d_self is None else _gather(terms.d_self, branch),
         )
         _lap(laps, "clearance")
         if not gradient:
@@ -494,6 +511,11 @@ class ArmConstraints:
                 lever = point - x[:, :3, 3]
                 twist = torch.cat([normal, torch.linalg.cross(lever, normal)], dim=-1)
                 dfdx = dfdx + torch.where(arm_closest[:, None], torch.zeros_like(twist), scale[:, None] * twist)
+            if terms.d_self is not None and weights.self_collision_gradient:
+                slope = (1.0 - a) * (-torch.sigmoid(-kappa * value.self_clearance))
+                pair = _gather(terms.pair_self, branch)
+                g_self = self._self.gradient(fk_star, terms.self_local, pair, arm.tree, axes)
+                dfdq = dfdq + slope[:, None] * g_self
         dfdq_soft = torch.zeros_like(dfdq)
         if weights.use_joint and q_cur is not None and weights.lambda_s > 0:
             dfdq_soft = weights.lambda_s * (q_star - q_cur.to(q_star))
@@ -526,6 +548,9 @@ class BranchTerms:
     d_hand: torch.Tensor  # (B,) the hand's smallest clearance (+inf without hand spheres)
     s_hand: torch.Tensor  # (B,) the hand sphere attaining it
     branch_index: torch.Tensor  # (B, K) the solver's index of each branch (IkSolutions.branch_index)
+    d_self: torch.Tensor | None = None  # (B, K) self_collision_pairs' clearance (use_self_collision)
+    pair_self: torch.Tensor | None = None  # (B, K) the pair attaining it
+    self_local: torch.Tensor | None = None  # the hand's sphere centres the pairs were placed with
 
 
 def _possibly_lowest(more: torch.Tensor, bounds: tuple[torch.Tensor, torch.Tensor], lowest
@@ -562,4 +587,6 @@ def _costs(terms: BranchTerms, weights: CostWeights, d: torch.Tensor
     lam_s = weights.lambda_s * weights.use_joint
     f_colli = F.softplus(-kappa * d) / kappa  # = (1/k) log(1 + e^{kd}) - d, stably
     f_c = w_reach * terms.f_reach + w_colli * f_colli
+    if terms.d_self is not None:  # the robot against itself, costed as the scene clearance
+        f_c = f_c + w_colli * F.softplus(-kappa * terms.d_self) / kappa
     return terms.lam_c[:, None] * f_c + lam_s * terms.f_joint, f_c, f_colli

@@ -153,6 +153,9 @@ class SamplingContext:
             use_reach=True if all_on else o.use_reach,
             use_collision=True if all_on else o.use_collision,
             use_joint=True if all_on else o.use_joint,
+            use_self_collision=o.self_collision,
+            self_collision_gradient=o.self_collision_gradient,
+            self_collision_margin=o.self_collision_margin,
         )
 
     def evaluation_lambda_c(self) -> float:
@@ -303,8 +306,12 @@ class SamplingContext:
         return val.within_limits & (val.reach_error_m <= o.reach_tol_m) & (val.reach_error_rad <= o.reach_tol_rad)
 
     def feasible(self, val: ArmValue) -> torch.Tensor:
-        """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear."""
-        return self.reach_ok(val) & (val.clearance > 0)
+        """The sphere / IK verdict: reached within tolerance inside the limits, spheres clear (of the
+        scene, and with self_collision of each other)."""
+        clear = val.clearance > 0
+        if val.self_clearance is not None:
+            clear = clear & (val.self_clearance > 0)
+        return self.reach_ok(val) & clear
 
     def _keeps_feasibility(self, x_new, q_new, x_old, q_old, lam, poses=None, collides=None
                            ) -> tuple[torch.Tensor, ArmValue]:

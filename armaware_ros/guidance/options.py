@@ -74,6 +74,9 @@ class SamplerOptions:
     use_reach: bool = True
     use_collision: bool = True
     use_joint: bool = True
+    self_collision: bool = False
+    self_collision_gradient: bool = True
+    self_collision_margin: float = 0.0
     hand_spheres: bool = True
     compile_constraints: bool = False
     fit_to_cloud: bool = True

@@ -41,3 +41,15 @@ ik:
   branches: [[1, 0, 0], [1, 1, 0]]
 
 spheres: panda_spheres.yaml
+
+# The link pairs whose spheres the self-collision term keeps apart (sampler option self_collision,
+# guidance/self_clearance.py): the ones the MuJoCo check finds in contact among the guided grasps of
+# S4 (bench/self_collision.py --arm panda --scenes s4: link 7 and the hand's base links in link 5).
+self_collision_pairs:
+  - [panda_link5, panda_link7]
+  - [panda_link5, palm_link]
+  - [panda_link5, link_0.0]
+  - [panda_link5, link_1.0]
+  - [panda_link5, link_12.0]
+  - [panda_link5, link_13.0]
+  - [panda_link5, link_14.0]
