@@ -63,9 +63,9 @@ def test_cached_results_made_with_other_options_are_computed_again(tmp_path, cap
     assert a["guided"] != a["rs"] != no_gsr["rs"]
     assert a["guided"] != method_stamps("panda", methods, "synthetic", 3, True)["guided"]  # the arms: entry
     assert a["guided"] != method_stamps("ur5_dls", methods, "synthetic", 3, True)["guided"]  # the arm's IK
-    from armaware_ros.evaluation.bench_scene import bench_scene_file
+    from armaware_ros.evaluation.bench_scene import load_bench_scene
 
-    s2 = bench_scene_file("s2")
+    s2 = load_bench_scene("s2").source
     in_s2 = method_stamps("ur5", methods, "synthetic", 3, True, scene=s2)
     moved = {**s2, "placement": {**s2["placement"], "x": [0.5, 0.54]}}  # the same file with the objects moved
     assert in_s2["guided"] != a["guided"] and in_s2 == method_stamps("ur5", methods, "synthetic", 3, True, scene=s2)

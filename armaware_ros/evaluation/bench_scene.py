@@ -43,6 +43,7 @@ class BenchScene:
     yaw_range: tuple[float, float]
     support_height: float
     reference: dict[str, list[float]]
+    source: dict  # the file's contents, its comments aside: what a benchmark result depends on of its scene
 
     def reference_configuration(self, arm_name: str) -> np.ndarray | None:
         q = self.reference.get(arm_name)
@@ -64,13 +65,6 @@ def _range(spec: dict, key: str, where: str, default=None) -> tuple[float, float
     if not isinstance(value, (list, tuple)) or len(value) != 2 or float(value[0]) > float(value[1]):
         raise ValueError(f"{where}: placement.{key} must be [lo, hi] with lo <= hi, got {value!r}")
     return float(value[0]), float(value[1])
-
-
-def bench_scene_file(name_or_path: str | Path) -> dict:
-    """The benchmark scene file's contents (obstacles, placement, reference configurations; its
-    comments aside): what a benchmark result depends on of its scene."""
-    key = SCENE_ALIASES.get(str(name_or_path).lower(), name_or_path)
-    return yaml.safe_load(find_config("scenes", key).read_text())
 
 
 def load_bench_scene(name_or_path: str | Path) -> BenchScene:
@@ -97,4 +91,5 @@ def load_bench_scene(name_or_path: str | Path) -> BenchScene:
         yaw_range=_range(placement, "yaw", str(path), [0.0, 2 * np.pi]),
         support_height=float(top[2]),
         reference={str(k): list(map(float, v)) for k, v in reference.items()},
+        source=raw,
     )

@@ -103,7 +103,7 @@ def method_stamps(arm: str, methods: list[tuple[str, str, dict]], model: str, gr
     arm's config (its IK solver among them), the sampler options it resolves to for the arm
     (config/sampler.yaml with the arms: entry of the arm's name, then the spec's overrides), the
     weights' bytes, the grasps per object (and the candidates they are ranked from, where more),
-    whether GSR is judged and the scene file's contents (bench_scene_file; its geometry and
+    whether GSR is judged and the scene file's contents (BenchScene.source; its geometry and
     placement). A cached result whose stamp differs (the defaults changed, other weights, a scene
     moved) is computed again instead of being reported under the same label."""
     import hashlib
@@ -456,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from armaware_ros.data.dataset import load_manifest
-    from armaware_ros.evaluation.bench_scene import bench_scene_file, load_bench_scene
+    from armaware_ros.evaluation.bench_scene import load_bench_scene
 
     argv_list = sys.argv[1:] if argv is None else argv
     command = "python -m armaware_ros.evaluation.benchmark " + " ".join(shlex.quote(a) for a in argv_list)
@@ -485,7 +485,7 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(args.work) if args.work else REPO_ROOT / ".cache" / "bench" / f"{args.arm}_{short}_{args.tag}"
     work.mkdir(parents=True, exist_ok=True)
     stamps = method_stamps(args.arm, methods, model, args.grasps_per_object, not args.no_gsr, candidates,
-                           bench_scene_file(args.scene))
+                           bench.source)
     tasks, results, stale = [], [], {}
     for k, e in enumerate(entries):
         path = work / f"object_{k:04d}.json"
