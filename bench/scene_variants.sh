@@ -11,6 +11,10 @@
 # (s4_until_s34) and variants with a lower board, the objects nearer the robot or higher, with and
 # without the board: where does RS's FR fall in the issue's 10-35 % band? (s4_nearer_h24 is the S4
 # of config/scenes since.) ARM, METHODS, OBJECTS and NO_GSR (1: --no-gsr) override what a preset sets.
+#
+# s1-panda-pilot (thirty-sixth session, docs/results.md "Panda S1 calibration"): the same, for the Panda
+# in S1, whose RS reached 3.45 % FR there, below the band: S1's corridor unchanged, the stand and the
+# objects nearer the robot (x = 0.56 / 0.52 / 0.48 / 0.44 instead of 0.60).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-.cache/scene_variants}
@@ -18,6 +22,9 @@ scenes=("$@")
 if [ "${scenes[*]:-}" = s4-pilot ]; then
   scenes=(s4_until_s34 s4_noboard s4_h24 s4_h20 s4_near s4_near_noboard s4_near_h24 s4_near_h22 s4_near_h20 s4_nearer_h24 s4_tall
           s4_tall_noboard)
+  ARM=${ARM:-panda} METHODS=${METHODS:-rs} OBJECTS=${OBJECTS:-40} NO_GSR=${NO_GSR:-1} WORKERS=${WORKERS:-2}
+elif [ "${scenes[*]:-}" = s1-panda-pilot ]; then
+  scenes=(s1 s1_panda_x56 s1_panda_x52 s1_panda_x48 s1_panda_x44)
   ARM=${ARM:-panda} METHODS=${METHODS:-rs} OBJECTS=${OBJECTS:-40} NO_GSR=${NO_GSR:-1} WORKERS=${WORKERS:-2}
 fi
 ARM=${ARM:-ur5}

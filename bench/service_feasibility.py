@@ -35,7 +35,7 @@ def scene_figures(args, scene: str) -> dict:
     from armaware_ros.model.weights import load_grasp_model
     from armaware_ros.pipeline import GraspPipeline
 
-    arm, bench = load_arm(args.arm), load_bench_scene(scene)
+    arm, bench = load_arm(args.arm), load_bench_scene(scene, args.arm)
     options = load_sampler_options(arm=arm.name).replace(**dict(args.option))
     pipe = GraspPipeline(load_grasp_model(args.model), arm, bench.scene, options)
     judge = GraspJudge()

@@ -32,6 +32,11 @@ SCENE_ALIASES = {
     "b": "b_boundary",
     "r": "r_shelf_reference",
 }
+# Where an arm has its own calibration of a scene, the alias means that file for that arm: the Panda's
+# S1 is S1's corridor with the object 0.08 m nearer (docs/results.md "Panda S1 calibration"), since in
+# s1_corridor its RS reached 3.45 % FR, below the issue's 10-35 % band. A scene named in full is
+# used as named, whatever the arm.
+ARM_SCENE_ALIASES = {"panda": {"s1": "s1_corridor_panda"}}
 
 
 @dataclass
@@ -67,10 +72,17 @@ def _range(spec: dict, key: str, where: str, default=None) -> tuple[float, float
     return float(value[0]), float(value[1])
 
 
-def load_bench_scene(name_or_path: str | Path) -> BenchScene:
-    """A benchmark scene by alias (s1, s2, s3, s4, b, r), name or path."""
-    key = SCENE_ALIASES.get(str(name_or_path).lower(), name_or_path)
-    path = find_config("scenes", key)
+def bench_scene_key(name_or_path: str | Path, arm: str | None = None) -> str | Path:
+    """The scene file an alias (s1, s2, s3, s4, b, r) means for `arm` (an arm config's name or path;
+    None: the alias's common file); a name or path is returned as it is."""
+    alias = str(name_or_path).lower()
+    arm_aliases = ARM_SCENE_ALIASES.get(Path(str(arm)).stem, {}) if arm is not None else {}
+    return arm_aliases.get(alias) or SCENE_ALIASES.get(alias, name_or_path)
+
+
+def load_bench_scene(name_or_path: str | Path, arm: str | None = None) -> BenchScene:
+    """A benchmark scene by alias (s1, s2, s3, s4, b, r; for `arm`, see ARM_SCENE_ALIASES), name or path."""
+    path = find_config("scenes", bench_scene_key(name_or_path, arm))
     raw = yaml.safe_load(path.read_text())
     scene = load_scene(path)
     placement = raw.get("placement")

@@ -193,7 +193,7 @@ def bench_cell(arm: str, scene: str, model: str, threads: int = 1) -> BenchCell:
 
             grasp_model = load_grasp_model(model)
         arm_model = load_arm(arm)
-        bench = load_bench_scene(scene)
+        bench = load_bench_scene(scene, arm)
         _CELL.clear()
         _CELL.update(key=key, cell=BenchCell(arm_model, bench, ArmAwareSampler(grasp_model, arm_model, bench.scene),
                                              CollisionJudge(arm_model, bench.scene), GraspJudge()))
@@ -468,7 +468,7 @@ def main(argv: list[str] | None = None) -> int:
     if candidates < args.grasps_per_object:
         raise SystemExit(f"--candidates-per-object ({candidates}) must be at least --grasps-per-object "
                          f"({args.grasps_per_object})")
-    bench = load_bench_scene(args.scene)
+    bench = load_bench_scene(args.scene, args.arm)
     if args.synthetic_model:
         model = "synthetic"
     else:

@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     k = args.start_noise_choices
     same_noise = {"start_noise_choices": k, "baseline_start_noise_choices": k}
     for scene_key in SCENES:
-        bench = load_bench_scene(scene_key)
+        bench = load_bench_scene(scene_key, args.arm)
         placement, cloud, _ = benchmark.object_request(bench, entry, args.object, args.seed)
         q_cur = bench.reference_configuration(arm.name)
         sampler = ArmAwareSampler(model, arm, bench.scene)

@@ -63,7 +63,7 @@ def request(arm: str, scene: str, model, steps: int, seed: int):
     from armaware_ros.evaluation.synthetic_model import box_cloud
     from armaware_ros.guidance import ArmAwareSampler
 
-    bench = load_bench_scene(scene)
+    bench = load_bench_scene(scene, arm)
     sampler = ArmAwareSampler(model, arm, bench.scene, {"num_inference_steps": steps})
     centre = (np.mean(bench.x_range), np.mean(bench.y_range), bench.support_height + 0.05)
     return sampler, box_cloud(centre, seed=seed), bench.reference_configuration(sampler.arm.name)
@@ -138,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options,
                     args.warmup)
         entry = {
+            "scene": load_bench_scene(args.scene, arm).name,  # the arm's own file for an alias (ARM_SCENE_ALIASES)
             "grasps_per_s": m["guided"]["grasps_per_s"],
             "rs_grasps_per_s": m["rs"]["grasps_per_s"],
             "ms_per_feasible_grasp": m["guided"]["ms_per_feasible_grasp"],
