@@ -14,7 +14,9 @@
 #
 # s1-panda-pilot (thirty-sixth session, docs/results.md "Panda S1 calibration"): the same, for the Panda
 # in S1, whose RS reached 3.45 % FR there, below the band: S1's corridor unchanged, the stand and the
-# objects nearer the robot (x = 0.56 / 0.52 / 0.48 / 0.44 instead of 0.60).
+# objects nearer the robot (x = 0.56 / 0.52 / 0.48 / 0.44 instead of 0.60). On 40 objects x = 0.52 came
+# nearest the paper's Franka S1 (10.58 %), on all 220 (OBJECTS=220 OUT=.cache/scene_variants_220) x = 0.48,
+# which is the Panda's S1 since (config/scenes/s1_corridor_panda.yaml).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-.cache/scene_variants}
@@ -24,7 +26,7 @@ if [ "${scenes[*]:-}" = s4-pilot ]; then
           s4_tall_noboard)
   ARM=${ARM:-panda} METHODS=${METHODS:-rs} OBJECTS=${OBJECTS:-40} NO_GSR=${NO_GSR:-1} WORKERS=${WORKERS:-2}
 elif [ "${scenes[*]:-}" = s1-panda-pilot ]; then
-  scenes=(s1 s1_panda_x56 s1_panda_x52 s1_panda_x48 s1_panda_x44)
+  scenes=(s1_corridor s1_panda_x56 s1_panda_x52 s1_panda_x48 s1_panda_x44)
   ARM=${ARM:-panda} METHODS=${METHODS:-rs} OBJECTS=${OBJECTS:-40} NO_GSR=${NO_GSR:-1} WORKERS=${WORKERS:-2}
 fi
 ARM=${ARM:-ur5}

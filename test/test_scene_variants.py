@@ -17,7 +17,7 @@ SCENE_FILES = sorted((ROOT / "bench" / "scene_variants").glob("*.yaml")) + [
 def test_the_pilot_has_variants_of_s1_s2_b_and_s4():
     names = {p.stem for p in SCENE_FILES}
     assert {"s1_corridor", "b_boundary", "s1_w22x45", "s2_s34b80", "b_x97s06", "b_table", "s4_until_s34",
-            "s4_nearer_h24", "s1_corridor_panda", "s1_panda_x52"} <= names
+            "s4_nearer_h24", "s1_corridor_panda", "s1_panda_x48"} <= names
 
 
 def test_s4_is_the_variant_its_calibration_chose():
@@ -37,7 +37,7 @@ def test_s4_is_the_variant_its_calibration_chose():
 
 
 def test_the_pandas_s1_is_s1s_corridor_with_the_variant_its_calibration_chose():
-    """config/scenes/s1_corridor_panda.yaml is the s1-panda-pilot's s1_panda_x52 (docs/results.md, "Panda
+    """config/scenes/s1_corridor_panda.yaml is the s1-panda-pilot's s1_panda_x48 (docs/results.md, "Panda
     S1 calibration"): S1's obstacles but the stand, which stands nearer, as its placement does."""
     import yaml
 
@@ -46,13 +46,13 @@ def test_the_pandas_s1_is_s1s_corridor_with_the_variant_its_calibration_chose():
         return {k: v for k, v in data.items() if k != "name"}
 
     panda = geometry(ROOT / "config" / "scenes" / "s1_corridor_panda.yaml")
-    assert panda == geometry(ROOT / "bench" / "scene_variants" / "s1_panda_x52.yaml")
+    assert panda == geometry(ROOT / "bench" / "scene_variants" / "s1_panda_x48.yaml")
     s1 = geometry(ROOT / "config" / "scenes" / "s1_corridor.yaml")
     others = [{o["id"]: o for o in g["obstacles"] if o["id"] != "stand"} for g in (panda, s1)]
     assert others[0] == others[1]
     stands = [next(o for o in g["obstacles"] if o["id"] == "stand")["pose"]["xyz"] for g in (panda, s1)]
-    assert stands == [[0.52, 0.0, 0.1], [0.6, 0.0, 0.1]]
-    assert panda["placement"]["x"] == [0.50, 0.54] and s1["placement"]["x"] == [0.58, 0.62]
+    assert stands == [[0.48, 0.0, 0.1], [0.6, 0.0, 0.1]]
+    assert panda["placement"]["x"] == [0.46, 0.50] and s1["placement"]["x"] == [0.58, 0.62]
 
 
 @pytest.mark.parametrize(("scene", "arm", "name"), [

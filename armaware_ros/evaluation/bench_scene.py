@@ -33,7 +33,7 @@ SCENE_ALIASES = {
     "r": "r_shelf_reference",
 }
 # Where an arm has its own calibration of a scene, the alias means that file for that arm: the Panda's
-# S1 is S1's corridor with the object 0.08 m nearer (docs/results.md "Panda S1 calibration"), since in
+# S1 is S1's corridor with the object 0.12 m nearer (docs/results.md "Panda S1 calibration"), since in
 # s1_corridor its RS reached 3.45 % FR, below the issue's 10-35 % band. A scene named in full is
 # used as named, whatever the arm.
 ARM_SCENE_ALIASES = {"panda": {"s1": "s1_corridor_panda"}}
