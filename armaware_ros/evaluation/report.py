@@ -184,7 +184,11 @@ def main(argv: list[str] | None = None) -> int:
                   "scenes (each JSON names its command and model); kept for the record, not comparable to the tables "
                   "above. "
                   "The Panda's were judged with the Franka gripper's own geoms still in the MuJoCo robot world "
-                  "(removed in the twelfth session).",
+                  "(removed in the twelfth session). Two scenes have moved since their runs, so their commands "
+                  "now run the new scene: the Panda's S1 until the thirty-fifth session (`*_s1_corridor_until_s35*`) "
+                  "is `--scene s1_corridor` (the alias s1 means s1_corridor_panda for the Panda since the "
+                  "thirty-sixth session), its S4 until the thirty-fourth (`*_s4_until_s34*`) "
+                  "`--scene bench/scene_variants/s4_until_s34.yaml`.",
                   ""]
         lines += folder_sections(previous)
     doc.write_text("\n".join(lines) + "\n")
