@@ -18,6 +18,7 @@ W=()
 [[ -n "${WEIGHTS:-}" ]] && W=(--weights "$WEIGHTS")
 G=(--objects "$N" --grasps-per-object 10 --seed 0 --dataset data/benchmark_objects --workers "${WORKERS:-2}" "${W[@]}")
 bench() { $PY.benchmark "${G[@]}" "$@"; }
+# "panda s1" is the Panda's own S1 (config/scenes/s1_corridor_panda.yaml; bench_scene.ARM_SCENE_ALIASES).
 PAIRS=("ur5 s1" "ur5 b" "ur5 r" "ur5 s2" "ur5 s3" "panda s1" "panda s4")
 if [[ "$PHASE" == baselines || "$PHASE" == all ]]; then
   # RS everywhere; PD and PSR (ten times slower than RS) on the first 80 objects of S1, B, R.
