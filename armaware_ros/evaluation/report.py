@@ -84,8 +84,11 @@ def throughput_section(path: Path) -> list[str]:
     t = json.loads(path.read_text())
     options = t.get("guided_options") or {}
     with_options = f", guided sampler with {options}" if options else ""
+    # Since the thirty-sixth session each arm records its own scene (the Panda's S1 is its own); before, one for both.
+    scenes = ", ".join(f"{arm} {t[arm]['scene']}" for arm in ("ur5", "panda") if arm in t and "scene" in t[arm])
     lines = [f"### Throughput (`{path.relative_to(REPO_ROOT)}`)", "", f"`{t['command']}`", "",
-             f"{t['candidates']} candidates, T_N = {t['steps']}, scene {t['scene']}, {t['threads']} torch thread(s), "
+             f"{t['candidates']} candidates, T_N = {t['steps']}, scene {scenes or t['scene']}, "
+             f"{t['threads']} torch thread(s), "
              f"model `{t['model']}`{with_options}{_machine(t.get('machine'))}.", "",
              "| Arm | guided grasps/s | RS grasps/s | guided ms / feasible | RS ms / feasible | "
              "guided ms / successful | RS ms / successful |", "|---|---|---|---|---|---|---|"]
