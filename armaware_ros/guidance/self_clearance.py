@@ -44,18 +44,25 @@ class SelfClearance:
                                  f"(links with spheres: {known})")
             return found
 
-        first, second = [], []
+        first, second, blocks = [], [], []
         for pair in pairs:
             if not isinstance(pair, (list, tuple)) or len(pair) != 2 or pair[0] == pair[1]:
                 raise ValueError(f"arm '{arm.name}': each self_collision_pairs entry must name two different links, "
                                  f"got {pair!r}")
             a, b = rows(pair[0]), rows(pair[1])
+            blocks.append((a, b))
             first += [i for i in a for _ in b]
             second += [j for _ in a for j in b]
         used = sorted(set(first) | set(second))  # the spheres any pair needs, computed once per evaluation
         at = {s: k for k, s in enumerate(used)}
         self.first = torch.tensor([at[i] for i in first], dtype=torch.long)
         self.second = torch.tensor([at[j] for j in second], dtype=torch.long)
+        # Each entry's pairs are a full block, one link's spheres against the other's, flattened row by row
+        # as first / second are: clearance() takes the block's distances by broadcasting, which gives the
+        # same values as gathering every pair's two centres at less than half the time (744 pairs of the
+        # Panda at 10000 configurations: 0.21 against 0.46 s; docs/results.md "Thirty-sixth session").
+        self.blocks = [(torch.tensor([at[i] for i in a], dtype=torch.long),
+                        torch.tensor([at[j] for j in b], dtype=torch.long)) for a, b in blocks]
         used_t = torch.tensor(used, dtype=torch.long)
         self.arm_rows = used_t[used_t < self.num_arm]
         self.hand_rows = used_t[used_t >= self.num_arm] - self.num_arm
@@ -94,8 +101,9 @@ class SelfClearance:
     def clearance(self, fk: FkResult, hand_local: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
         """The smallest pair clearance |c_i - c_j| - r_i - r_j (...) and the pair attaining it (...)."""
         c = self.centres(fk, hand_local)
-        gap = (c[..., self.first, :] - c[..., self.second, :]).norm(dim=-1) - self.reach.to(c.dtype)
-        return gap.min(dim=-1)
+        distance = torch.cat([(c[..., a, None, :] - c[..., None, b, :]).norm(dim=-1).flatten(-2)
+                              for a, b in self.blocks], dim=-1)  # (..., P) in the order of first / second
+        return (distance - self.reach.to(c.dtype)).min(dim=-1)
 
     def gradient(self, fk: FkResult, hand_local: torch.Tensor | None, pair: torch.Tensor, tree,
                  axes) -> torch.Tensor:
