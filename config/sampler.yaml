@@ -119,6 +119,7 @@ use_reach: true                # the "w/o" ablations switch one constraint off
 use_collision: true
 use_joint: true
 self_collision: false          # the robot against itself: the clearance of the arm config's self_collision_pairs joins the collision term (off: the paper's constraints; docs/results.md "Self-collision term")
+                               #   costs the Panda two thirds of its eager throughput at 1000 candidates (144 against 427 grasps/s, docs/results.md "Thirty-sixth session")
 self_collision_gradient: true  # with self_collision: false leaves the term out of grad g, so that it only chooses q* among the IK branches
 self_collision_margin: 0.0     # m added to the pairs' sphere clearance, as the spheres over-cover the links (the Panda's: 0.015, arms; its link 5 and 7 spheres are never 17 mm apart)
 hand_spheres: true             # the hand's spheres (at x, with predicted joints) join the collision term
