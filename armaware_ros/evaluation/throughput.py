@@ -78,7 +78,7 @@ def measure(arm: str, scene: str, model, candidates: int, steps: int, repeats: i
     in S1, Panda: 10 to 30 of 1000), so the time per feasible grasp is the best time over the
     mean feasible count of all timed runs, not over the count of whichever run was fastest."""
     sampler, cloud, q_cur = request(arm, scene, model, steps, seed)
-    out = {}
+    out = {"scene": sampler.scene.name}  # the arm's own file for an alias (bench_scene.ARM_SCENE_ALIASES)
     for method in ("guided", "rs"):
         best, res, counts = None, None, []
         options = guided_options if method == "guided" and guided_options else None
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         m = measure(arm, args.scene, model, args.candidates, args.steps, args.repeats, args.seed, guided_options,
                     args.warmup)
         entry = {
-            "scene": load_bench_scene(args.scene, arm).name,  # the arm's own file for an alias (ARM_SCENE_ALIASES)
+            "scene": m["scene"],
             "grasps_per_s": m["guided"]["grasps_per_s"],
             "rs_grasps_per_s": m["rs"]["grasps_per_s"],
             "ms_per_feasible_grasp": m["guided"]["ms_per_feasible_grasp"],
